@@ -20,6 +20,7 @@ from gaitfsr.fsr.executors import (
     ProcessPoolTaskExecutor,
     SerialExecutor,
     make_executor,
+    probe_chain_task,
     probe_task,
     run_tasks,
 )
@@ -195,3 +196,122 @@ def test_progress_bar_reports_done_and_failed(
     run_tasks(tasks, probe_task, PointCache(tmp_path), SerialExecutor(), progress=True)
     err = capsys.readouterr().err
     assert "4/4" in err and "1 failed" in err
+
+
+# -- warm-start chains ------------------------------------------------------------------
+
+
+def _chain(n: int, sleep_s: float = 0.0) -> list[Task]:
+    """Two chains of n tasks each, every task warm-starting from the previous one."""
+    tasks: list[Task] = []
+    for branch in (0, 1):
+        prev: str | None = None
+        for i in range(n):
+            spec: dict[str, object] = {"x": branch + 0.1 * i, "sleep_s": sleep_s}
+            if prev is not None:
+                spec["warm_start_from"] = prev
+            task = Task(spec)
+            tasks.append(task)
+            prev = task.key
+    return tasks
+
+
+def _expected_chain(n: int) -> list[float]:
+    """probe_chain_task's values, worked out by hand: v_i = f(x_i) + v_{i-1} / 2."""
+    out = []
+    for branch in (0, 1):
+        prev = None
+        for i in range(n):
+            x = branch + 0.1 * i
+            v = math.sin(x) + x * x / 7.0 + (0.5 * prev if prev is not None else 0.0)
+            out.append(v)
+            prev = v
+    return out
+
+
+def test_chains_run_in_order_and_pass_their_warm_starts(tmp_path: Path) -> None:
+    tasks = list(reversed(_chain(5)))  # the given order must not matter
+    summary = run_tasks(
+        tasks, probe_chain_task, PointCache(tmp_path), SerialExecutor(), progress=False
+    )
+    values = [summary.records[t.key].result["value"] for t in reversed(tasks)]
+    assert values == pytest.approx(_expected_chain(5), rel=1e-12)
+    assert PointCache(tmp_path).get_warm(tasks[0].key) is not None
+
+
+def test_chain_gives_the_same_answers_on_a_process_pool(tmp_path: Path) -> None:
+    tasks = _chain(4)
+    with ProcessPoolTaskExecutor(workers=2) as pool:
+        pooled = run_tasks(
+            tasks, probe_chain_task, PointCache(tmp_path / "a"), pool, progress=False
+        )
+    got = [pooled.records[t.key].result["value"] for t in tasks]
+    assert got == pytest.approx(_expected_chain(4), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_chain_on_dask_matches_the_expected_values(tmp_path: Path) -> None:
+    tasks = _chain(4)
+    with DaskTaskExecutor(local_workers=2) as dask:
+        remote = run_tasks(tasks, probe_chain_task, PointCache(tmp_path), dask, progress=False)
+    got = [remote.records[t.key].result["value"] for t in tasks]
+    assert got == pytest.approx(_expected_chain(4), rel=1e-12)
+
+
+def test_a_failed_link_hands_on_the_warm_start_before_it(tmp_path: Path) -> None:
+    first = Task({"x": 0.1})
+    broken = Task({"x": 0.2, "fail": True, "warm_start_from": first.key})
+    last = Task({"x": 0.3, "warm_start_from": broken.key})
+    summary = run_tasks(
+        [first, broken, last],
+        probe_chain_task,
+        PointCache(tmp_path),
+        SerialExecutor(),
+        progress=False,
+    )
+    assert summary.records[broken.key].status is PointStatus.FAILED
+    v1 = summary.records[first.key].result["value"]
+    f3 = math.sin(0.3) + 0.09 / 7.0
+    assert summary.records[last.key].result["value"] == pytest.approx(f3 + 0.5 * v1)
+
+
+_CHAIN_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from gaitfsr.fsr.cache import PointCache
+    from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_chain_task, run_tasks
+    sys.path.insert(0, sys.argv[3])
+    from test_executors import _chain
+    if __name__ == "__main__":
+        root, n = sys.argv[1], int(sys.argv[2])
+        with ProcessPoolTaskExecutor(workers=2) as pool:
+            run_tasks(_chain(n, 0.05), probe_chain_task, PointCache(root), pool, progress=False)
+    """
+)
+
+
+def test_killed_chain_resumes_with_the_same_answers(tmp_path: Path) -> None:
+    n = 20
+    root = tmp_path / "cache"
+    script = tmp_path / "chain.py"
+    script.write_text(_CHAIN_SCRIPT, encoding="utf-8")
+    here = str(Path(__file__).parent)
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(root), str(n), here], start_new_session=True
+    )
+    cache = PointCache(root)
+    deadline = time.monotonic() + 60
+    while len(list(cache.keys())) < 6 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(0.2)
+    done_before = set(cache.keys())
+    assert 0 < len(done_before) < 2 * n, "the kill should land midway through the chains"
+
+    tasks = _chain(n, 0.05)
+    resumed = run_tasks(tasks, probe_chain_task, cache, SerialExecutor(), progress=False)
+    assert set(resumed.computed_keys).isdisjoint(done_before)
+    assert set(resumed.computed_keys) | done_before == {t.key for t in tasks}
+    got = [resumed.records[t.key].result["value"] for t in tasks]
+    assert got == pytest.approx(_expected_chain(n), rel=1e-12)  # as if never interrupted

@@ -292,3 +292,54 @@ def test_collocation_task_beyond_g_is_infeasible_and_specs_carry_the_formulation
     bad = point_spec(cond, Limit.UPPER, -1.0, SweepSettings(solver_options={"x": 1}))
     with pytest.raises(InputError, match="formulation"):
         solve_point(bad)
+
+
+def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() -> None:
+    from gaitfsr.fsr.grid import sweep_order
+
+    cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
+    positions = (-2.0, -1.5, -1.25, -1.0, 0.0)
+    chained, refs = build_tasks([cond], SweepSettings(positions_nd=positions))
+    cold, _ = build_tasks([cond], SweepSettings(positions_nd=positions, warm_starts=False))
+    x_of = {r.key: (r.limit, r.x_nd) for r in refs}
+    for task in chained:
+        limit, x = x_of[task.key]
+        if x == -1.25:  # the anchor of each limit starts cold: same key as a cold sweep
+            assert task.after is None and task.key in {t.key for t in cold}
+            continue
+        assert task.after is not None
+        src_limit, src_x = x_of[task.after]
+        assert src_limit is limit
+        # the source was solved before this point, and is the nearest such position
+        order = [positions[i] for i in sweep_order(positions)]
+        earlier = order[: order.index(x)]
+        assert src_x in earlier
+        assert abs(src_x - x) == min(abs(e - x) for e in earlier)
+    assert all(t.after is None for t in cold)
+    assert not {t.key for t in chained if t.after} & {t.key for t in cold}
+
+
+@pytest.mark.slow
+def test_collocation_point_warm_started_from_its_neighbours_cached_solution() -> None:
+    from gaitfsr.fsr.collocation import solution_from_warm_arrays
+    from gaitfsr.fsr.sweep import solve_point
+
+    cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
+    settings = SweepSettings(positions_nd=(-1.25, -1.0), limits=(Limit.UPPER,))
+    tasks, refs = build_tasks([cond], settings)
+    anchor = next(t for t, r in zip(tasks, refs, strict=True) if r.x_nd == -1.25)
+    second = next(t for t, r in zip(tasks, refs, strict=True) if r.x_nd == -1.0)
+    assert second.after == anchor.key
+    first = solve_point(anchor.spec)
+    assert first.status is PointStatus.SOLVED and first.warm is not None
+    start = solution_from_warm_arrays(first.warm)
+    assert start.w.size == start.lam_x.size and start.duration_s > 0
+    warm = solve_point(second.spec, first.warm)
+    cold = solve_point(second.spec)
+    assert warm.status is cold.status is PointStatus.SOLVED
+    assert warm.result["warm_started"] and not cold.result["warm_started"]
+    # fewer iterations from the neighbour; the problem is not convex, so the two starts
+    # may end in different local optima: measured apart by up to 0.023 v_nd over the
+    # unperturbed grid (docs/sweeps.md), 0.017 here
+    assert warm.result["iterations"] < cold.result["iterations"]
+    assert warm.result["v_nd"] == pytest.approx(cold.result["v_nd"], abs=0.03)

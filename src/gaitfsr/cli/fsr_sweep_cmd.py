@@ -54,6 +54,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=SolverName.COLLOCATION.value,
         help="boundary-point solver (default collocation; evolutionary = the thesis's GA)",
     )
+    p.add_argument(
+        "--cold-starts",
+        action="store_true",
+        help="solve every point from the solver's own guesses instead of warm-starting it "
+        "from its neighbour's solution (slower; points fully independent)",
+    )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, help="start a Dask LocalCluster of N")
@@ -80,7 +86,10 @@ def run(args: argparse.Namespace) -> int:
     )
     solver = SolverName(args.solver)
     settings = SweepSettings(
-        positions_nd=positions, solver=solver, solver_options=default_solver_options(solver)
+        positions_nd=positions,
+        solver=solver,
+        solver_options=default_solver_options(solver),
+        warm_starts=not args.cold_starts,
     )
     out: Path = args.out
     if out.exists() and not out.is_dir():

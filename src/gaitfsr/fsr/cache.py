@@ -127,9 +127,19 @@ def task_key(spec: Mapping[str, Any]) -> str:
     return hashlib.sha256(canonical_json(full).encode("utf-8")).hexdigest()
 
 
+#: Spec field naming the task whose solution a task starts from (a warm-start chain).
+WARM_START_FROM = "warm_start_from"
+
+
 @dataclass(frozen=True, slots=True)
 class Task:
-    """One independent unit of work: a JSON-able spec and its cache key."""
+    """One unit of work: a JSON-able spec and its cache key.
+
+    A task may start from another task's answer: ``spec[WARM_START_FROM]`` holds that
+    predecessor's key. It is part of the spec, so of the key: a point's answer is
+    determined by its own spec and its predecessor's (cached) answer, and a chain of
+    warm starts is as reproducible as independent tasks.
+    """
 
     spec: Mapping[str, Any]
     key: str = field(default="")
@@ -138,6 +148,12 @@ class Task:
         object.__setattr__(self, "spec", canonical(self.spec))
         if not self.key:
             object.__setattr__(self, "key", task_key(self.spec))
+
+    @property
+    def after(self) -> str | None:
+        """Key of the task this one warm-starts from, or None."""
+        value = self.spec.get(WARM_START_FROM)
+        return None if value is None else str(value)
 
 
 @dataclass(frozen=True, slots=True)
@@ -244,6 +260,40 @@ class PointCache:
         path = self.path_for(record.key)
         atomic_write_text(path, json.dumps(record.to_dict(), indent=1, sort_keys=True) + "\n")
         return path
+
+    def warm_path_for(self, key: str) -> Path:
+        return self.path_for(key).with_suffix(".warm.npz")
+
+    def put_warm(self, key: str, arrays: Mapping[str, Any]) -> Path:
+        """Store the arrays a successor task warm-starts from (written atomically).
+
+        Stored *before* the record, so a record that exists implies its warm start does.
+        """
+        path = self.warm_path_for(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with open(tmp, "wb") as handle:
+            savez: Any = np.savez  # numpy's stub types the keywords as its own options
+            savez(handle, **{k: np.asarray(v) for k, v in arrays.items()})
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+        return path
+
+    def get_warm(self, key: str) -> dict[str, np.ndarray] | None:
+        """The warm-start arrays stored for ``key``, or None (also if unreadable)."""
+        path = self.warm_path_for(key)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return {k: np.asarray(data[k]) for k in data.files}
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError) as exc:
+            warnings.warn(
+                f"warm-start file {path} is unreadable ({exc}); its successors start cold",
+                stacklevel=2,
+            )
+            return None
 
     def keys(self) -> Iterator[str]:
         """Keys of every stored record (any status)."""

@@ -32,8 +32,10 @@ Between points the solution is the Hermite-Simpson interpolant: ``xdot`` quadrat
 
 from __future__ import annotations
 
+import math
 import os
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -257,6 +259,46 @@ class CollocationSolution:
         u0, um, u1 = self.u[2 * k], self.u[2 * k + 1], self.u[2 * k + 2]
         u = u0 + s * (-3 * u0 + 4 * um - u1) + s**2 * (2 * u0 - 4 * um + 2 * u1)
         return np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+
+
+#: Arrays of a solution that a warm start on the same mesh needs (:func:`warm_arrays`).
+_WARM_FIELDS = ("time_s", "x", "xdot", "u", "p", "w", "lam_x", "lam_g")
+
+
+def warm_arrays(solution: CollocationSolution) -> dict[str, FloatArray]:
+    """The arrays another solve can warm-start from (stored beside a sweep's records)."""
+    out = {name: np.asarray(getattr(solution, name), dtype=float) for name in _WARM_FIELDS}
+    out["duration_s"] = np.array([solution.duration_s])
+    out["n_intervals"] = np.array([float(solution.n_intervals)])
+    if solution.z is not None:
+        out["z"] = np.asarray(solution.z, dtype=float)
+    return out
+
+
+def solution_from_warm_arrays(arrays: Mapping[str, Any]) -> CollocationSolution:
+    """Inverse of :func:`warm_arrays`: a solution to start from (not a result to report)."""
+    missing = [name for name in (*_WARM_FIELDS, "duration_s", "n_intervals") if name not in arrays]
+    if missing:
+        raise InputError(f"warm-start arrays lack {missing}; start from a guess instead")
+    get = {name: np.asarray(arrays[name], dtype=float) for name in _WARM_FIELDS}
+    return CollocationSolution(
+        n_intervals=int(np.asarray(arrays["n_intervals"]).ravel()[0]),
+        time_s=get["time_s"],
+        x=get["x"],
+        xdot=get["xdot"],
+        u=get["u"],
+        duration_s=float(np.asarray(arrays["duration_s"]).ravel()[0]),
+        objective=math.nan,
+        status="warm start",
+        success=True,
+        iterations=0,
+        solve_time_s=0.0,
+        p=get["p"],
+        w=get["w"],
+        lam_x=get["lam_x"],
+        lam_g=get["lam_g"],
+        z=np.asarray(arrays["z"], dtype=float) if "z" in arrays else None,
+    )
 
 
 @dataclass(frozen=True, slots=True)

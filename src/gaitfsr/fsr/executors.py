@@ -27,11 +27,14 @@ import os
 import sys
 import time
 import traceback
+from collections import defaultdict, deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from types import TracebackType
 from typing import Any, Protocol, Self
+
+import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.cache import PointCache, PointRecord, PointStatus, Task, _utc_now
@@ -44,9 +47,20 @@ class Outcome:
     status: PointStatus
     result: Mapping[str, Any]
     message: str = ""
+    #: Arrays a successor task may warm-start from (stored beside the record), or None.
+    warm: Mapping[str, Any] | None = None
 
 
-TaskFunction = Callable[[Mapping[str, Any]], Outcome]
+#: ``fn(spec)``, or ``fn(spec, warm)`` for a task that starts from its predecessor's
+#: warm-start arrays (:attr:`Outcome.warm`); ``warm`` is only passed when there is one.
+TaskFunction = Callable[..., Outcome]
+#: What a worker sends back: the record, whether the worker stored it, and the warm-start
+#: arrays when the worker could not store them itself (no shared file system).
+TaskValue = tuple[PointRecord, bool, Mapping[str, Any] | None]
+#: ``(fn, spec, key, attempts, cache_root, warm)``: the arguments of :func:`execute_task`.
+Call = tuple[Any, ...]
+#: Called with a finished call and its value; returns the calls that may start now.
+FollowUp = Callable[[Call, TaskValue], Sequence[Call]]
 
 
 def execute_task(
@@ -55,19 +69,22 @@ def execute_task(
     key: str,
     attempts: int,
     cache_root: str | None,
-) -> tuple[PointRecord, bool]:
+    warm: Mapping[str, Any] | None = None,
+) -> TaskValue:
     """Run one task (in whichever process the executor chose) and build its record.
 
     Exceptions become ``failed`` records naming the exception. When ``cache_root`` is given
-    (the worker shares the cache's file system) the record is stored here and then, and the
-    second element of the return value is True.
+    (the worker shares the cache's file system) the warm-start arrays and then the record
+    are stored here and then, and the second element of the return value is True.
     """
     start = time.perf_counter()
+    warm_out: Mapping[str, Any] | None = None
     try:
-        outcome = fn(spec)
+        outcome = fn(spec) if warm is None else fn(spec, warm)
         if not isinstance(outcome, Outcome):
             raise TypeError(f"task function returned {type(outcome).__name__}, not Outcome")
         status, result, message = outcome.status, dict(outcome.result), outcome.message
+        warm_out = outcome.warm
     except Exception as exc:  # recorded with its reason, never fatal to the sweep
         status, result = PointStatus.FAILED, {}
         last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
@@ -84,9 +101,12 @@ def execute_task(
         finished_utc=_utc_now(),
     )
     if cache_root is not None:
-        PointCache(cache_root).put(record)
-        return record, True
-    return record, False
+        cache = PointCache(cache_root)
+        if warm_out is not None:
+            cache.put_warm(key, warm_out)
+        cache.put(record)
+        return record, True, None
+    return record, False, warm_out
 
 
 class TaskExecutor(Protocol):
@@ -96,9 +116,13 @@ class TaskExecutor(Protocol):
     shares_filesystem: bool
 
     def run_unordered(
-        self, calls: Sequence[tuple[Any, ...]]
-    ) -> Iterator[tuple[int, tuple[PointRecord, bool]]]:
-        """Yield ``(index into calls, execute_task(*calls[index]))`` in completion order."""
+        self, calls: Sequence[Call], follow_up: FollowUp | None = None
+    ) -> Iterator[tuple[Call, TaskValue]]:
+        """Yield ``(call, execute_task(*call))`` in completion order.
+
+        After each yield, ``follow_up(call, value)`` names calls that may start now (tasks
+        that warm-start from the one just finished); they are run too.
+        """
         ...
 
     def describe(self) -> str: ...
@@ -128,10 +152,15 @@ class SerialExecutor(_ContextMixin):
     shares_filesystem = True
 
     def run_unordered(
-        self, calls: Sequence[tuple[Any, ...]]
-    ) -> Iterator[tuple[int, tuple[PointRecord, bool]]]:
-        for index, call in enumerate(calls):
-            yield index, execute_task(*call)
+        self, calls: Sequence[Call], follow_up: FollowUp | None = None
+    ) -> Iterator[tuple[Call, TaskValue]]:
+        queue = deque(calls)
+        while queue:
+            call = queue.popleft()
+            value = execute_task(*call)
+            yield call, value
+            if follow_up is not None:
+                queue.extend(follow_up(call, value))
 
     def describe(self) -> str:
         return "serial (this process)"
@@ -167,30 +196,44 @@ class ProcessPoolTaskExecutor(_ContextMixin):
         return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context)
 
     def run_unordered(
-        self, calls: Sequence[tuple[Any, ...]]
-    ) -> Iterator[tuple[int, tuple[PointRecord, bool]]]:
-        remaining = set(range(len(calls)))
+        self, calls: Sequence[Call], follow_up: FollowUp | None = None
+    ) -> Iterator[tuple[Call, TaskValue]]:
+        queue: deque[Call] = deque(calls)
+        running: dict[cf.Future[TaskValue], Call] = {}
         restarts = 0
-        while remaining:
-            if self._pool is None:
-                self._pool = self._new_pool()
-            futures = {self._pool.submit(execute_task, *calls[i]): i for i in sorted(remaining)}
+        while queue or running:
             try:
-                for future in cf.as_completed(futures):
-                    index = futures[future]
+                if self._pool is None:
+                    self._pool = self._new_pool()
+                while queue:  # a call leaves the queue only once it is submitted
+                    running[self._pool.submit(execute_task, *queue[0])] = queue[0]
+                    queue.popleft()
+                done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                for future in done:
                     value = future.result()
-                    remaining.discard(index)
-                    yield index, value
+                    call = running.pop(future)
+                    yield call, value
+                    if follow_up is not None:
+                        queue.extend(follow_up(call, value))
             except BrokenProcessPool:
-                self._pool.shutdown(wait=False, cancel_futures=True)
+                # every unfinished call goes back to the queue, for a fresh pool
+                queue.extendleft(reversed(list(running.values())))
+                running.clear()
+                if self._pool is not None:
+                    self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = None
                 restarts += 1
                 if restarts > self.max_pool_restarts:
-                    for index in sorted(remaining):
-                        yield index, _died_record(calls[index])
+                    while queue:
+                        call = queue.popleft()
+                        died = _died_record(call)
+                        yield call, died
+                        if follow_up is not None:
+                            queue.extend(follow_up(call, died))
                     return
             except BaseException:
-                self._pool.shutdown(wait=False, cancel_futures=True)
+                if self._pool is not None:
+                    self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = None
                 raise
 
@@ -203,8 +246,8 @@ class ProcessPoolTaskExecutor(_ContextMixin):
             self._pool = None
 
 
-def _died_record(call: tuple[Any, ...]) -> tuple[PointRecord, bool]:
-    _fn, spec, key, attempts, _root = call
+def _died_record(call: Call) -> TaskValue:
+    _fn, spec, key, attempts = call[:4]
     record = PointRecord(
         key=key,
         spec=spec,
@@ -215,7 +258,7 @@ def _died_record(call: tuple[Any, ...]) -> tuple[PointRecord, bool]:
         attempts=attempts,
         finished_utc=_utc_now(),
     )
-    return record, False
+    return record, False, None
 
 
 class DaskTaskExecutor(_ContextMixin):
@@ -266,19 +309,32 @@ class DaskTaskExecutor(_ContextMixin):
             self._label = f"Dask LocalCluster, {n} worker(s)"
 
     def run_unordered(
-        self, calls: Sequence[tuple[Any, ...]]
-    ) -> Iterator[tuple[int, tuple[PointRecord, bool]]]:
+        self, calls: Sequence[Call], follow_up: FollowUp | None = None
+    ) -> Iterator[tuple[Call, TaskValue]]:
         as_completed: Any = importlib.import_module("distributed").as_completed
-        futures = [
-            self._client.submit(execute_task, *call, pure=False, key=f"gaitfsr-{call[2]}")
-            for call in calls
-        ]
-        index_of = {f.key: i for i, f in enumerate(futures)}
+        call_of: dict[str, Call] = {}
+        live: dict[str, Any] = {}
+
+        def submit(call: Call) -> Any:
+            future = self._client.submit(
+                execute_task, *call, pure=False, key=f"gaitfsr-{call[2]}-{call[3]}"
+            )
+            call_of[future.key] = call
+            live[future.key] = future
+            return future
+
+        futures = as_completed([submit(call) for call in calls])
         try:
-            for future in as_completed(futures):
-                yield index_of[future.key], future.result()
+            for future in futures:
+                call = call_of.pop(future.key)
+                live.pop(future.key, None)
+                value = future.result()
+                yield call, value
+                if follow_up is not None:
+                    for nxt in follow_up(call, value):
+                        futures.add(submit(nxt))
         except BaseException:
-            self._client.cancel(futures)
+            self._client.cancel(list(live.values()))
             raise
 
     def describe(self) -> str:
@@ -346,11 +402,44 @@ def run_tasks(
             if cached is not None:
                 records[key] = cached
     root = str(cache.root.resolve()) if executor.shares_filesystem else None
-    calls = [(fn, dict(t.spec), t.key, cache.attempts_of(t.key) + 1, root) for t in todo]
+    after_of = {key: task.after for key, task in unique.items()}
+
+    def warm_for(key: str | None) -> Mapping[str, Any] | None:
+        # the predecessor's solution; where it has none, the one it started from, and so on
+        seen: set[str] = set()
+        while key is not None and key not in seen:
+            seen.add(key)
+            record = records.get(key) or cache.get(key)
+            if record is not None and record.status is PointStatus.SOLVED:
+                arrays = cache.get_warm(key)
+                if arrays is not None:
+                    return arrays
+            key = after_of.get(key)
+        return None
+
+    def call_for(task: Task) -> Call:
+        attempts = cache.attempts_of(task.key) + 1
+        return (fn, dict(task.spec), task.key, attempts, root, warm_for(task.after))
+
+    # a task whose predecessor is still to run waits for it; the others start now
+    waiting: dict[str, list[Task]] = defaultdict(list)
+    ready: list[Task] = []
+    for task in todo:
+        if task.after is not None and task.after in todo_keys:
+            waiting[task.after].append(task)
+        else:
+            ready.append(task)
+
+    def follow_up(call: Call, _value: TaskValue) -> list[Call]:
+        return [call_for(task) for task in waiting.pop(str(call[2]), [])]
+
     computed: list[str] = []
     with _progress_bar(progress, description, len(unique), len(records)) as bar:
-        for _index, (record, stored) in executor.run_unordered(calls):
+        stream = executor.run_unordered([call_for(t) for t in ready], follow_up)
+        for _call, (record, stored, warm) in stream:
             if not stored:
+                if warm is not None:
+                    cache.put_warm(record.key, warm)
                 cache.put(record)
             records[record.key] = record
             computed.append(record.key)
@@ -433,3 +522,17 @@ def probe_task(spec: Mapping[str, Any]) -> Outcome:
     if spec.get("infeasible"):
         return Outcome(PointStatus.INFEASIBLE, {}, "probe: infeasible on request")
     return Outcome(PointStatus.SOLVED, {"value": math.sin(x) + x * x / 7.0}, "probe: ok")
+
+
+def probe_chain_task(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
+    """:func:`probe_task` that also adds half of its predecessor's value (tests of chains).
+
+    Its answer depends on the warm start it was given, as a real warm-started solve's may.
+    """
+    base = probe_task(spec)
+    if base.status is not PointStatus.SOLVED:
+        return base
+    value = float(base.result["value"])
+    if warm is not None:
+        value += 0.5 * float(np.asarray(warm["value"]).ravel()[0])
+    return Outcome(PointStatus.SOLVED, {"value": value}, "probe: ok", {"value": np.array([value])})

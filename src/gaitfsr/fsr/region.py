@@ -27,6 +27,7 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
 from gaitfsr.fsr.fit import LimitFit, fit_limit
+from gaitfsr.fsr.grid import sweep_order
 from gaitfsr.fsr.problem import (
     NQ,
     FSRFormulation,
@@ -310,22 +311,6 @@ def _gravity_reason(problem: FSRProblem) -> str | None:
 # -- the sweep ----------------------------------------------------------------------
 
 
-def _sweep_order(positions: Sequence[float]) -> list[int]:
-    """Start near x_nd = -1.25 (the middle of the thesis's grid) and walk outward."""
-    idx = sorted(range(len(positions)), key=lambda i: positions[i])
-    mid = min(range(len(idx)), key=lambda k: abs(positions[idx[k]] + 1.25))
-    order = [idx[mid]]
-    lo, hi = mid - 1, mid + 1
-    while lo >= 0 or hi < len(idx):
-        if hi < len(idx):
-            order.append(idx[hi])
-            hi += 1
-        if lo >= 0:
-            order.append(idx[lo])
-            lo -= 1
-    return order
-
-
 def _solve_point(
     nlp: HermiteSimpson,
     problem: FSRProblem,
@@ -445,7 +430,7 @@ def compute_fsr(
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
         nlp = HermiteSimpson(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
-        for i in _sweep_order(xs):
+        for i in sweep_order(xs):
             x_nd = xs[i]
             t0 = time.perf_counter()
             if reason is not None:

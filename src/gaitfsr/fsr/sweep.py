@@ -26,6 +26,7 @@ import numpy as np
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.cache import (
     FORMULATION_VERSION,
+    WARM_START_FROM,
     PointCache,
     PointRecord,
     PointStatus,
@@ -39,6 +40,7 @@ from gaitfsr.fsr.conditions import (
 )
 from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
 from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_limit
+from gaitfsr.fsr.grid import sweep_order, warm_start_sources
 from gaitfsr.fsr.problem import Limit
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
@@ -66,6 +68,10 @@ class SweepSettings:
     limits: tuple[Limit, ...] = (Limit.LOWER, Limit.UPPER)
     solver: SolverName = SolverName.COLLOCATION
     solver_options: Mapping[str, Any] = field(default_factory=dict)
+    #: Collocation only: each point (but the first of each condition and limit)
+    #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.grid`), as
+    #: :func:`~gaitfsr.fsr.region.compute_fsr` does; False solves every point cold.
+    warm_starts: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -73,17 +79,32 @@ class SweepSettings:
             "limits": [lim.value for lim in self.limits],
             "solver": self.solver.value,
             "solver_options": dict(self.solver_options),
+            "warm_starts": self.chains,
         }
+
+    @property
+    def chains(self) -> bool:
+        """Whether points warm-start from their neighbours (collocation sweeps only)."""
+        return self.warm_starts and self.solver is SolverName.COLLOCATION
 
 
 TASK_KIND = "fsr-boundary-point"
 
 
 def point_spec(
-    condition: Condition, limit: Limit, x_nd: float, settings: SweepSettings
+    condition: Condition,
+    limit: Limit,
+    x_nd: float,
+    settings: SweepSettings,
+    warm_start_from: str | None = None,
 ) -> dict[str, Any]:
-    """Everything that determines one boundary point (the condition's *name* does not)."""
-    return {
+    """Everything that determines one boundary point (the condition's *name* does not).
+
+    ``warm_start_from``: the key of the point whose solution this one starts from (its
+    answer may depend on it: the problem is not convex), or None for a cold start.
+    """
+    spec: dict[str, Any] = {} if warm_start_from is None else {WARM_START_FROM: warm_start_from}
+    return spec | {
         "task": TASK_KIND,
         "solver": settings.solver.value,
         "solver_options": dict(settings.solver_options or default_solver_options(settings.solver)),
@@ -113,12 +134,24 @@ def build_tasks(
     refs: list[PointRef] = []
     if not settings.solver_options:
         settings = replace(settings, solver_options=default_solver_options(settings.solver))
+    positions = [float(x) for x in settings.positions_nd]
+    order = sweep_order(positions)
+    sources = warm_start_sources(positions)
     for condition in conditions:
         for limit in settings.limits:
-            for x in settings.positions_nd:
-                task = Task(point_spec(condition, limit, x, settings))
-                tasks.append(task)
-                refs.append(PointRef(condition.name, limit, float(x), task.key))
+            keys: dict[int, str] = {}
+            built: dict[int, Task] = {}
+            for i in order:  # a source comes before the points that start from it
+                src = sources[i] if settings.chains else None
+                task = Task(
+                    point_spec(
+                        condition, limit, positions[i], settings, None if src is None else keys[src]
+                    )
+                )
+                keys[i], built[i] = task.key, task
+            for i, x in enumerate(positions):
+                tasks.append(built[i])
+                refs.append(PointRef(condition.name, limit, x, built[i].key))
     return tasks, refs
 
 
@@ -333,11 +366,12 @@ def _kind_cell(
 SWEEP_SCHEMA_VERSION = 1
 
 
-def solve_point(spec: Mapping[str, Any]) -> Outcome:
+def solve_point(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
     """Solve one boundary-point spec (:func:`point_spec`) with the solver it names.
 
     The task function of every real sweep; importable by name so worker processes and
-    Dask workers can run it.
+    Dask workers can run it. ``warm``: the arrays of the solution named by the spec's
+    ``warm_start_from`` (collocation only).
     """
     solver = SolverName(spec["solver"])
     if solver is SolverName.EVOLUTIONARY:
@@ -345,7 +379,7 @@ def solve_point(spec: Mapping[str, Any]) -> Outcome:
 
         outcome: Outcome = solve_evolutionary(spec)
         return outcome
-    return _solve_collocation(spec)
+    return _solve_collocation(spec, warm)
 
 
 def collocation_options(
@@ -377,13 +411,20 @@ _COLLOCATION_CACHE: dict[str, tuple[Any, Any, tuple[float, float], str | None]] 
 _COLLOCATION_CACHE_SIZE = 4
 
 
-def _solve_collocation(spec: Mapping[str, Any]) -> Outcome:
-    """One boundary point by direct collocation (``fsr/region.py``), cold-started.
+def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
+    """One boundary point by direct collocation (``fsr/region.py``).
 
-    Cold starts (the collocation solver's several initial guesses) keep every point
-    independent of its neighbours, which is what lets it be cached under its own spec.
+    From ``warm`` (a neighbour's solution, primal and dual) when given, then, if that
+    does not solve, from the collocation solver's several initial guesses, as in
+    :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
+    outcome, for the points that start from it.
     """
-    from gaitfsr.fsr.collocation import HermiteSimpson, SolverOptions
+    from gaitfsr.fsr.collocation import (
+        HermiteSimpson,
+        SolverOptions,
+        solution_from_warm_arrays,
+        warm_arrays,
+    )
     from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
     from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, ReactionConstraint
     from gaitfsr.fsr.problem import Limit as ProblemLimit
@@ -428,16 +469,19 @@ def _solve_collocation(spec: Mapping[str, Any]) -> Outcome:
             f"x_nd = {x_nd:g} is outside [{reach[0]:.2f}, {reach[1]:.2f}], the COM positions "
             "a toe-off posture within the posture box can reach",
         )
-    point = solve_boundary_point(problem, x_nd, n_intervals, ipopt, nlp=nlp)
+    start = solution_from_warm_arrays(warm) if warm is not None else None
+    point = solve_boundary_point(problem, x_nd, n_intervals, ipopt, nlp=nlp, start=start)
     result: dict[str, Any] = {
         "solve_time_s": point.solve_time_s,
         "iterations": point.iterations,
         "duration_s": point.duration_s,
         "max_defect": point.max_defect,
+        "warm_started": start is not None,
     }
     if point.v_nd is not None:
         result["v_nd"] = float(point.v_nd)
-    return Outcome(PointStatus(point.status.value), result, point.message)
+    arrays = warm_arrays(point.trajectory) if point.trajectory is not None else None
+    return Outcome(PointStatus(point.status.value), result, point.message, arrays)
 
 
 def _gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
