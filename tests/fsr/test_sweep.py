@@ -316,6 +316,13 @@ def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() ->
         assert src_x in earlier
         assert abs(src_x - x) == min(abs(e - x) for e in earlier)
     assert all(t.after is None for t in cold)
+    # the points of one condition and limit share one built NLP in a worker
+    from gaitfsr.fsr.sweep import problem_key
+
+    by_limit: dict[str, set[str]] = {}
+    for task in chained:
+        by_limit.setdefault(str(task.spec["limit"]), set()).add(problem_key(task.spec))
+    assert all(len(keys) == 1 for keys in by_limit.values()) and len(by_limit) == 2
     assert not {t.key for t in chained if t.after} & {t.key for t in cold}
 
 

@@ -160,7 +160,7 @@ class SerialExecutor(_ContextMixin):
             value = execute_task(*call)
             yield call, value
             if follow_up is not None:
-                queue.extend(follow_up(call, value))
+                queue.extendleft(reversed(follow_up(call, value)))
 
     def describe(self) -> str:
         return "serial (this process)"
@@ -205,7 +205,11 @@ class ProcessPoolTaskExecutor(_ContextMixin):
             try:
                 if self._pool is None:
                     self._pool = self._new_pool()
-                while queue:  # a call leaves the queue only once it is submitted
+                # one call per worker in flight, follow-ups first (depth-first): the
+                # worker that finished a point is the free one, so it usually gets the
+                # next point of the same chain, whose built problem it has cached
+                while queue and len(running) < self.workers:
+                    # a call leaves the queue only once it is submitted
                     running[self._pool.submit(execute_task, *queue[0])] = queue[0]
                     queue.popleft()
                 done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
@@ -214,7 +218,7 @@ class ProcessPoolTaskExecutor(_ContextMixin):
                     call = running.pop(future)
                     yield call, value
                     if follow_up is not None:
-                        queue.extend(follow_up(call, value))
+                        queue.extendleft(reversed(follow_up(call, value)))
             except BrokenProcessPool:
                 # every unfinished call goes back to the queue, for a fresh pool
                 queue.extendleft(reversed(list(running.values())))

@@ -405,10 +405,17 @@ def collocation_options(
     }
 
 
+def problem_key(spec: Mapping[str, Any]) -> str:
+    """What a point's built NLP depends on: its spec without x_nd and its warm start (the
+    points of one chain share one NLP)."""
+    problem_spec = {k: v for k, v in spec.items() if k not in ("x_nd", WARM_START_FROM)}
+    return json.dumps(canonical(problem_spec), sort_keys=True)
+
+
 #: Per worker process: built problems and NLPs by everything but x_nd (a sweep sends many
 #: points of one condition to each worker; building the NLP is the costly part).
 _COLLOCATION_CACHE: dict[str, tuple[Any, Any, tuple[float, float], str | None]] = {}
-_COLLOCATION_CACHE_SIZE = 4
+_COLLOCATION_CACHE_SIZE = 8  # ~150 MB each; chains run depth-first, so few are live
 
 
 def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
@@ -443,8 +450,8 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     ipopt = SolverOptions(**dict(options.get("ipopt", {})))
     n_intervals = int(options["n_intervals"])
     x_nd = float(spec["x_nd"])
-    key = json.dumps(canonical({k: v for k, v in spec.items() if k != "x_nd"}), sort_keys=True)
-    entry = _COLLOCATION_CACHE.get(key)
+    key = problem_key(spec)
+    entry = _COLLOCATION_CACHE.pop(key, None)  # re-inserted below: least recently used first out
     if entry is None:
         body = body_from_spec(spec["body"])
         perturbation = perturbation_from_spec(spec["perturbation"])
@@ -458,7 +465,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         entry = (problem, nlp, reach, reason)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
-        _COLLOCATION_CACHE[key] = entry
+    _COLLOCATION_CACHE[key] = entry
     problem, nlp, reach, reason = entry
     if reason is not None:
         return Outcome(PointStatus.INFEASIBLE, {}, reason)
