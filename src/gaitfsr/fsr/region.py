@@ -15,7 +15,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -25,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.audit import suspect_points
 from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
 from gaitfsr.fsr.fit import LimitFit, fit_limit
 from gaitfsr.fsr.grid import sweep_order
@@ -368,6 +369,84 @@ def _solve_point(
     )
 
 
+#: Rounds of re-solving suspect points (a refined point can help its neighbour next round).
+REFINE_ROUNDS = 3
+
+
+def _refine_suspects(
+    nlp: HermiteSimpson,
+    problem: FSRProblem,
+    points: list[FSRPoint],
+    solved: dict[float, CollocationSolution],
+) -> None:
+    """Re-solve this limit's suspect points from their solved neighbours, in place.
+
+    A point is replaced only by a solved, more extreme swing; its time and iterations
+    include the extra solves either way, and its message says where the better start came
+    from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
+    improved.
+    """
+    sign = 1.0 if problem.limit is Limit.LOWER else -1.0  # sign * v is minimized
+    tried: set[tuple[float, int]] = set()
+    for _round in range(REFINE_ROUNDS):
+        mine = sorted(
+            (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
+            key=lambda i: points[i].x_nd,
+        )
+        if len(mine) < 5:
+            return
+        xs = [points[i].x_nd for i in mine]
+        flags = suspect_points(xs, [float(points[i].v_nd or 0.0) for i in mine], problem.limit)
+        improved = False
+        for k in np.flatnonzero(flags):
+            point = points[mine[k]]
+            best: tuple[float, CollocationSolution, float] | None = None
+            extra_s, extra_cpu, extra_iter = 0.0, 0.0, 0
+            for j in (k - 1, k + 1):
+                if not 0 <= j < len(mine) or xs[j] not in solved:
+                    continue
+                start = solved[xs[j]]
+                if (point.x_nd, id(start)) in tried:
+                    continue
+                tried.add((point.x_nd, id(start)))
+                sol = nlp.solve([point.x_nd], start)
+                extra_s += sol.solve_time_s
+                extra_cpu += sol.solve_cpu_s
+                extra_iter += sol.iterations
+                if not sol.success:
+                    continue
+                v = _initial_v_nd(problem, sol)
+                current = float(point.v_nd or 0.0) if best is None else best[0]
+                if sign * v < sign * current - 1e-9:
+                    best = (v, sol, xs[j])
+            if extra_iter == 0:
+                continue
+            changes: dict[str, Any] = {
+                "solve_time_s": point.solve_time_s + extra_s,
+                "cpu_time_s": point.cpu_time_s + extra_cpu,
+                "iterations": point.iterations + extra_iter,
+            }
+            if best is None:
+                changes["message"] = (
+                    f"{point.message}; re-solved from a neighbour, not more extreme"
+                )
+            else:
+                v, sol, source = best
+                changes |= {
+                    "v_nd": v,
+                    "message": f"{sol.status}; refined: the start from x_nd = {source:g} "
+                    f"was more extreme than {point.v_nd:.4f}",
+                    "duration_s": sol.duration_s,
+                    "max_defect": nlp.constraint_report(sol).state_defect,
+                    "trajectory": sol,
+                }
+                solved[point.x_nd] = sol
+                improved = True
+            points[mine[k]] = replace(point, **changes)
+        if not improved:
+            return
+
+
 def _initial_v_nd(problem: FSRProblem, sol: CollocationSolution) -> float:
     q0, qd0 = sol.x[0, :NQ], sol.x[0, NQ : 2 * NQ]
     base0 = np.asarray(ca.evalf(base_expression(problem.perturbation, 0.0)), dtype=float).ravel()
@@ -403,6 +482,7 @@ def compute_fsr(
     solver: SolverOptions | None = None,
     model: tuple[SwingDynamics, JointActuators] | None = None,
     progress: ProgressCallback | None = None,
+    refine: bool = True,
 ) -> FSRResult:
     """Solve both FSR limits at every position and fit Eq. 3.5 (thesis §3.3.1).
 
@@ -411,6 +491,9 @@ def compute_fsr(
     ``progress`` is called after each point. Positions outside what a toe-off posture
     can reach, and perturbations whose downward acceleration exceeds g (with the hard
     reaction constraint), come back as ``infeasible`` points with the reason.
+    ``refine``: re-solve each point that looks like a poorer local optimum than its
+    neighbours (:func:`gaitfsr.fsr.audit.suspect_points`) from each solved neighbour, and
+    keep the most extreme swing found (one round; a smooth region costs nothing extra).
     """
     form = formulation or FSRFormulation()
     xs = [float(v) for v in np.atleast_1d(np.asarray(positions, dtype=float))]
@@ -455,6 +538,8 @@ def compute_fsr(
             points.append(point)
             if progress is not None:
                 progress(point)
+        if refine:
+            _refine_suspects(nlp, problem, points, solved)
     fits: dict[Limit, LimitFit | None] = {}
     partial = FSRResult(tuple(points), {}, {})
     for limit in lims:

@@ -1,0 +1,126 @@
+"""Suspect boundary points: less extreme than the quadratic through their neighbours."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gaitfsr.errors import InputError
+from gaitfsr.fsr.audit import leave_one_out_residuals, suspect_points
+from gaitfsr.fsr.problem import Limit
+
+X = np.linspace(-2.25, 0.0, 10)
+
+
+def _quadratic(a1: float, a2: float, a3: float) -> np.ndarray:
+    return a1 * X**2 + a2 * X + a3
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    a1=st.floats(-0.2, 0.2),
+    a2=st.floats(-0.5, 0.5),
+    a3=st.floats(-0.4, 0.4),
+    k=st.integers(0, 9),
+    dip=st.floats(0.05, 0.4),
+)
+def test_a_less_extreme_point_is_flagged_and_only_it(
+    a1: float, a2: float, a3: float, k: int, dip: float
+) -> None:
+    v = _quadratic(a1, a2, a3)
+    upper = v.copy()
+    upper[k] -= dip  # an upper limit that falls short at one position
+    assert list(np.flatnonzero(suspect_points(X, upper, Limit.UPPER))) == [k]
+    lower = v.copy()
+    lower[k] += dip  # a lower limit that falls short (too high) at one position
+    assert list(np.flatnonzero(suspect_points(X, lower, Limit.LOWER))) == [k]
+
+
+@settings(max_examples=40, deadline=None)
+@given(k=st.integers(0, 9), bump=st.floats(0.05, 0.4))
+def test_more_extreme_points_are_never_suspect(k: int, bump: float) -> None:
+    v = _quadratic(-0.1, -0.2, 0.2)
+    upper = v.copy()
+    upper[k] += bump
+    assert not suspect_points(X, upper, Limit.UPPER)[k]
+    lower = v.copy()
+    lower[k] -= bump
+    assert not suspect_points(X, lower, Limit.LOWER)[k]
+
+
+def test_smooth_limits_and_small_noise_flag_nothing() -> None:
+    rng = np.random.default_rng(3)
+    v = _quadratic(-0.05, -0.25, 0.2) + rng.normal(0.0, 0.003, X.size)
+    for limit in Limit:
+        assert not suspect_points(X, v, limit).any()
+
+
+def test_leave_one_out_is_exact_on_a_quadratic_and_nan_when_too_few() -> None:
+    assert np.allclose(leave_one_out_residuals(X, _quadratic(0.1, -0.3, 0.05)), 0.0, atol=1e-12)
+    assert np.isnan(leave_one_out_residuals(X[:4], X[:4])).all()
+    with pytest.raises(InputError, match="same length"):
+        leave_one_out_residuals(X, X[:3])
+    with pytest.raises(InputError, match="tolerance"):
+        suspect_points(X, X, Limit.UPPER, tolerance_nd=0.0)
+
+
+class _FakeSolution:
+    def __init__(self, v: float) -> None:
+        self.v = v
+        self.success = True
+        self.status = "Solve_Succeeded"
+        self.solve_time_s = 1.0
+        self.solve_cpu_s = 1.0
+        self.iterations = 10
+        self.duration_s = 0.5
+
+
+class _FakeNLP:
+    """Re-solving x from a neighbour's solution gives the true curve at x when the
+    neighbour's own solution is on it (a good optimum carries over), else stays poor."""
+
+    def __init__(self, truth: dict[float, float]) -> None:
+        self.truth = truth
+        self.calls: list[tuple[float, float]] = []
+
+    def solve(self, p: list[float], start: _FakeSolution) -> _FakeSolution:
+        x = float(p[0])
+        self.calls.append((x, start.v))
+        good = any(abs(start.v - t) < 1e-12 for t in self.truth.values())
+        return _FakeSolution(self.truth[x] if good else self.truth[x] - 0.2)
+
+    def constraint_report(self, sol: _FakeSolution) -> object:
+        class _R:
+            state_defect = 0.0
+
+        return _R()
+
+
+def test_refinement_carries_a_good_optimum_along_a_run_of_poor_points(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from gaitfsr.fsr import region
+
+    truth = dict(zip(X.tolist(), _quadratic(-0.05, -0.25, 0.2).tolist(), strict=True))
+    poor = {-0.75, -0.5}  # an upper limit that fell short over two neighbouring points
+    sols = {x: _FakeSolution(v - 0.15 if x in poor else v) for x, v in truth.items()}
+    points = [
+        region.FSRPoint(x, Limit.UPPER, region.PointStatus.SOLVED, "ok", v_nd=sols[x].v)
+        for x in X.tolist()
+    ]
+    monkeypatch.setattr(region, "_initial_v_nd", lambda problem, sol: sol.v)
+
+    class _Problem:
+        limit = Limit.UPPER
+
+    nlp = _FakeNLP(truth)
+    region._refine_suspects(nlp, _Problem(), points, dict(sols))  # type: ignore[arg-type]
+    got = {p.x_nd: p.v_nd for p in points}
+    for x, v in truth.items():
+        assert got[x] == pytest.approx(v)  # both poor points recovered, the rest untouched
+    refined = [p for p in points if "refined" in p.message]
+    assert {p.x_nd for p in refined} == poor
+    assert all(p.iterations > 0 and p.status is region.PointStatus.SOLVED for p in refined)
+    assert {x for x, _ in nlp.calls} <= poor  # smooth points are never re-solved
