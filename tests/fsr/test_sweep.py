@@ -350,3 +350,33 @@ def test_collocation_point_warm_started_from_its_neighbours_cached_solution() ->
     # unperturbed grid (docs/sweeps.md), 0.017 here
     assert warm.result["iterations"] < cold.result["iterations"]
     assert warm.result["v_nd"] == pytest.approx(cold.result["v_nd"], abs=0.03)
+
+
+def fake_chain_point(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
+    """An upper limit 0.5 - 0.1 x; at x_nd = -0.5 the start from x_nd = -0.75 (its chain
+    predecessor) ends in a poorer optimum, 0.2 short, and any other start finds the limit."""
+    x = float(spec["x_nd"])
+    source = None if warm is None else float(np.asarray(warm["x"]).ravel()[0])
+    v = 0.5 - 0.1 * x - (0.2 if x == -0.5 and source == -0.75 else 0.0)
+    return Outcome(PointStatus.SOLVED, {"v_nd": v, "solve_time_s": 1.0}, "ok", {"x": np.array([x])})
+
+
+def test_sweep_refines_a_poorer_local_optimum_from_its_other_neighbour(tmp_path: Path) -> None:
+    cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
+    settings = SweepSettings(limits=(Limit.UPPER,))
+    cache = PointCache(tmp_path)
+    result = run_sweep([cond], settings, cache, SerialExecutor(), progress=False,
+                       point_function=fake_chain_point)  # fmt: skip
+    by_x = {r.x_nd: r for r in result.rows}
+    assert by_x[-0.5].v_nd == pytest.approx(0.55)  # refined: the chain had given 0.35
+    assert "refined" in by_x[-0.5].message and "-0.25" in by_x[-0.5].message
+    assert all(r.v_nd == pytest.approx(0.5 - 0.1 * x) for x, r in by_x.items())
+    assert sum("refined" in r.message for r in result.rows) == 1
+    again = run_sweep([cond], settings, cache, SerialExecutor(), progress=False,
+                      point_function=fake_chain_point)  # fmt: skip
+    assert again.summary.computed == 0  # the refinement is a cached task too
+    assert [r.v_nd for r in again.rows] == [r.v_nd for r in result.rows]
+    plain = run_sweep([cond], SweepSettings(limits=(Limit.UPPER,), refine=False),
+                      PointCache(tmp_path / "b"), SerialExecutor(), progress=False,
+                      point_function=fake_chain_point)  # fmt: skip
+    assert {r.x_nd: r.v_nd for r in plain.rows}[-0.5] == pytest.approx(0.35)

@@ -56,6 +56,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="x_nd grid START:STOP:COUNT, both ends included (default -2.25:0:10)",
     )
     p.add_argument("--limits", default="lower,upper", help="lower, upper or lower,upper")
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="collocation: do not re-solve points that look like poorer local optima "
+        "than their neighbours",
+    )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
     p.add_argument(
         "--toe-reaction",
@@ -192,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
                 formulation=formulation,
                 n_intervals=mesh,
                 progress=tick,
+                refine=not args.no_refine,
             )
     if args.out is not None:
         out = Path(args.out)

@@ -60,6 +60,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="solve every point from the solver's own guesses instead of warm-starting it "
         "from its neighbour's solution (slower; points fully independent)",
     )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="do not re-solve points that look like poorer local optima than their "
+        "neighbours (docs/sweeps.md)",
+    )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, help="start a Dask LocalCluster of N")
@@ -90,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
         solver=solver,
         solver_options=default_solver_options(solver),
         warm_starts=not args.cold_starts,
+        refine=not args.no_refine,
     )
     out: Path = args.out
     if out.exists() and not out.is_dir():

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.audit import suspect_points
 from gaitfsr.fsr.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
@@ -72,6 +73,10 @@ class SweepSettings:
     #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.grid`), as
     #: :func:`~gaitfsr.fsr.region.compute_fsr` does; False solves every point cold.
     warm_starts: bool = True
+    #: With warm starts: re-solve points that look like poorer local optima than their
+    #: neighbours (:mod:`gaitfsr.fsr.audit`) from each neighbour, as further cached tasks,
+    #: and report the most extreme swing found.
+    refine: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -80,6 +85,7 @@ class SweepSettings:
             "solver": self.solver.value,
             "solver_options": dict(self.solver_options),
             "warm_starts": self.chains,
+            "refine": self.chains and self.refine,
         }
 
     @property
@@ -531,11 +537,113 @@ def run_sweep(
         tasks, point_function, cache, executor, retry_failed=retry_failed, progress=progress
     )
     rows = point_rows(refs, summary.records)
+    if settings.chains and settings.refine:
+        rows, summary = _refine_rows(
+            conditions, settings, rows, summary, cache, executor, point_function, progress
+        )
     fits = condition_fits(conditions, rows)
     models = kind_models(fits, include_unperturbed=include_unperturbed)
     return SweepResult(
         tuple(conditions), settings, tuple(rows), tuple(fits), tuple(models), summary
     )
+
+
+#: Rounds of refinement tasks (a refined point can help its neighbour in the next round).
+REFINE_ROUNDS = 3
+
+
+def _refine_rows(
+    conditions: Sequence[Condition],
+    settings: SweepSettings,
+    rows: list[PointRow],
+    summary: RunSummary,
+    cache: PointCache,
+    executor: TaskExecutor,
+    point_function: TaskFunction,
+    progress: bool,
+) -> tuple[list[PointRow], RunSummary]:
+    """Re-solve suspect points from their neighbours' solutions, as cached tasks.
+
+    A refinement task is the point's own spec with ``warm_start_from`` naming the record
+    its neighbour's value came from; a row takes a refinement's value only if it is
+    solved and more extreme, and then carries that record's key. Deterministic (the
+    suspects follow from cached values), so a resumed sweep reuses every refinement.
+    """
+    rows = list(rows)
+    by_name = {c.name: c for c in conditions}
+    tried: set[str] = {r.key for r in rows}
+    records = dict(summary.records)
+    reused, computed = summary.reused, summary.computed
+    computed_keys = list(summary.computed_keys)
+    wall = summary.wall_time_s
+    for _round in range(REFINE_ROUNDS):
+        jobs: list[tuple[int, Task, float]] = []  # (row index, task, neighbour x_nd)
+        groups: dict[tuple[str, Limit], list[int]] = {}
+        for i, r in enumerate(rows):
+            groups.setdefault((r.condition, r.limit), []).append(i)
+        for (name, limit), idx in groups.items():
+            idx.sort(key=lambda i: rows[i].x_nd)
+            ok = [i for i in idx if rows[i].status is PointStatus.SOLVED]
+            if len(ok) < 5:
+                continue
+            flags = suspect_points([rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok], limit)
+            for k in np.flatnonzero(flags):
+                for j in (k - 1, k + 1):
+                    if not 0 <= j < len(ok):
+                        continue
+                    row, neighbour = rows[ok[k]], rows[ok[j]]
+                    spec = point_spec(by_name[name], limit, row.x_nd, settings, neighbour.key)
+                    task = Task(spec)
+                    if task.key not in tried:
+                        tried.add(task.key)
+                        jobs.append((ok[k], task, neighbour.x_nd))
+        if not jobs:
+            break
+        extra = run_tasks(
+            [t for _, t, _ in jobs],
+            point_function,
+            cache,
+            executor,
+            progress=progress,
+            description="FSR refinements",
+        )
+        records.update(extra.records)
+        reused, computed = reused + extra.reused, computed + extra.computed
+        computed_keys += extra.computed_keys
+        wall += extra.wall_time_s
+        improved = False
+        for i, task, source in jobs:
+            rec = extra.records.get(task.key)
+            row = rows[i]
+            spent = float(rec.result.get("solve_time_s", rec.elapsed_s)) if rec else 0.0
+            v = float(rec.result.get("v_nd", math.nan)) if rec else math.nan
+            more = rec is not None and rec.status is PointStatus.SOLVED and math.isfinite(v)
+            more = more and (v < row.v_nd if row.limit is Limit.LOWER else v > row.v_nd)
+            if more:
+                rows[i] = replace(
+                    row,
+                    v_nd=v,
+                    message=f"{rec.message if rec else ''}; refined: the start from x_nd = "
+                    f"{source:g} was more extreme than {row.v_nd:.4f}",
+                    solve_time_s=row.solve_time_s + spent,
+                    key=task.key,
+                )
+                improved = True
+            else:
+                rows[i] = replace(row, solve_time_s=row.solve_time_s + spent)
+        if not improved:
+            break
+    failed = sum(1 for r in rows if r.status is PointStatus.FAILED)
+    merged = RunSummary(
+        records=records,
+        reused=reused,
+        computed=computed,
+        failed=failed,
+        wall_time_s=wall,
+        executor=summary.executor,
+        computed_keys=tuple(computed_keys),
+    )
+    return rows, merged
 
 
 # --------------------------------------------------------------------------- outputs
