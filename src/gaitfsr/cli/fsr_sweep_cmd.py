@@ -131,10 +131,12 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
     else:
+        refined = sum("refined:" in r.message for r in result.rows)
         print(
             f"{len(result.conditions)} condition(s), {len(result.rows)} points: "
             f"{counts['solved']} solved, {counts['infeasible']} infeasible, "
-            f"{counts['failed']} failed ({result.summary.reused} reused from the cache) "
+            f"{counts['failed']} failed, {refined} refined; {result.summary.computed} "
+            f"task(s) computed, {result.summary.reused} reused from the cache, "
             f"in {result.summary.wall_time_s:.1f} s on {result.summary.executor}"
         )
         for name, path in paths.items():

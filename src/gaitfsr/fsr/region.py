@@ -370,7 +370,7 @@ def _solve_point(
 
 
 #: Rounds of re-solving suspect points (a refined point can help its neighbour next round).
-REFINE_ROUNDS = 3
+REFINE_ROUNDS = 6
 
 
 def _refine_suspects(

@@ -549,7 +549,7 @@ def run_sweep(
 
 
 #: Rounds of refinement tasks (a refined point can help its neighbour in the next round).
-REFINE_ROUNDS = 3
+REFINE_ROUNDS = 6
 
 
 def _refine_rows(
