@@ -143,16 +143,18 @@ def _ga_results() -> list[Result]:
         name = f"GA vs collocation, x_nd={row['x_nd']}, {row['limit']}"
         ga_t = float(row["ga_time_to_final_s"])  # type: ignore[arg-type]
         col_t = float(row["collocation_time_s"])  # type: ignore[arg-type]
-        speedup = ga_t / col_t if math.isfinite(col_t) and math.isfinite(ga_t) else 0.0
-        out.append(
-            Result(
-                f"{name}: collocation speed-up to the GA's v_nd",
-                speedup,
-                "x",
-                target=100.0,
-                higher_is_better=True,
-            )
-        )
+        budget_s = float(row["ga_budget_s"])  # type: ignore[arg-type]
+        label = f"{name}: collocation speed-up to the GA's v_nd"
+        if math.isfinite(col_t) and math.isfinite(ga_t):
+            speedup = ga_t / col_t
+        elif math.isfinite(col_t) and row["v_nd_ga"] is None:
+            # the GA found no feasible swing in its whole budget: it would take longer
+            # than that, so budget / collocation time is a lower bound on the speed-up
+            speedup = budget_s / col_t
+            label += f" (lower bound: the GA found no feasible swing in {budget_s:.0f} s)"
+        else:
+            speedup = 0.0  # collocation did not reach the GA's v_nd
+        out.append(Result(label, speedup, "x", target=100.0, higher_is_better=True))
         v_ga, v_col = row["v_nd_ga"], row["v_nd_collocation"]
         if v_ga is not None and v_col is not None:
             sign = 1.0 if row["limit"] == "lower" else -1.0
