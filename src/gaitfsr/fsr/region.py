@@ -554,6 +554,7 @@ def compute_fsr(
         "limits": [v.value for v in lims],
         "formulation": form.to_dict(),
         "n_intervals": n_intervals,
+        "refine": refine,
         "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
         "actuators": act.source,
         "toe_reaction": form.toe_reaction.value,
