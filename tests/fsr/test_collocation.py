@@ -152,16 +152,21 @@ def test_bad_arguments_raise_input_error() -> None:
         nlp.solve([0.0, 1.0], flat_guess(0.0, 0.0, 1.0))
 
 
-def test_semi_explicit_rates_give_the_implicit_forms_answer() -> None:
-    # the same pendulum with z = angular acceleration and xdot = [omega, z] written out
-    implicit = extreme_velocity_problem("pendulum")
-    x, z, u, t, p = (
+def _semi_explicit_symbols() -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """x (angle, rate), z (angular acceleration), u, t, p of the semi-explicit pendulum."""
+    return (
         ca.SX.sym("x", 2),
         ca.SX.sym("z", 1),
         ca.SX.sym("u", 1),
         ca.SX.sym("t"),
         ca.SX.sym("p"),
     )
+
+
+def test_semi_explicit_rates_give_the_implicit_forms_answer() -> None:
+    # the same pendulum with z = angular acceleration and xdot = [omega, z] written out
+    implicit = extreme_velocity_problem("pendulum")
+    x, z, u, t, p = _semi_explicit_symbols()
     xdot = ca.SX.sym("xdot", 2)
     accel = G_OVER_L * ca.sin(x[0]) + BRAKE * u[0]
     from dataclasses import replace
@@ -189,13 +194,7 @@ def test_semi_explicit_rates_give_the_implicit_forms_answer() -> None:
 
 
 def test_rates_must_match_the_state_count() -> None:
-    x, z, u, t, p = (
-        ca.SX.sym("x", 2),
-        ca.SX.sym("z", 1),
-        ca.SX.sym("u", 1),
-        ca.SX.sym("t"),
-        ca.SX.sym("p"),
-    )
+    x, z, u, t, p = _semi_explicit_symbols()
     from dataclasses import replace
 
     with pytest.raises(InputError, match="rates must return 2"):

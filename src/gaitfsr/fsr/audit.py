@@ -76,3 +76,11 @@ def suspect_points(
         flags[active[worst]] = True
         active = np.delete(active, worst)
     return flags
+
+
+def more_extreme(v_nd: float, than_nd: float, limit: Limit, margin_nd: float = 1e-9) -> bool:
+    """Whether ``v_nd`` is a more extreme limit than ``than_nd`` (lower for the lower
+    limit, higher for the upper), by more than ``margin_nd`` (so that a re-solve that
+    lands on the same optimum does not count as an improvement)."""
+    sign = 1.0 if Limit.parse(limit) is Limit.LOWER else -1.0
+    return sign * v_nd < sign * than_nd - margin_nd

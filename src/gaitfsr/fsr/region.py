@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import suspect_points
+from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
 from gaitfsr.fsr.fit import LimitFit, fit_limit
 from gaitfsr.fsr.grid import sweep_order
@@ -386,7 +386,6 @@ def _refine_suspects(
     from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
     improved.
     """
-    sign = 1.0 if problem.limit is Limit.LOWER else -1.0  # sign * v is minimized
     tried: set[tuple[float, int]] = set()
     for _round in range(REFINE_ROUNDS):
         mine = sorted(
@@ -417,7 +416,7 @@ def _refine_suspects(
                     continue
                 v = _initial_v_nd(problem, sol)
                 current = float(point.v_nd or 0.0) if best is None else best[0]
-                if sign * v < sign * current - 1e-9:
+                if more_extreme(v, current, problem.limit):
                     best = (v, sol, xs[j])
             if extra_iter == 0:
                 continue

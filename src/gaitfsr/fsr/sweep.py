@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import suspect_points
+from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
@@ -617,9 +617,8 @@ def _refine_rows(
             row = rows[i]
             spent = float(rec.result.get("solve_time_s", rec.elapsed_s)) if rec else 0.0
             v = float(rec.result.get("v_nd", math.nan)) if rec else math.nan
-            more = rec is not None and rec.status is PointStatus.SOLVED and math.isfinite(v)
-            more = more and (v < row.v_nd if row.limit is Limit.LOWER else v > row.v_nd)
-            if more:
+            solved = rec is not None and rec.status is PointStatus.SOLVED and math.isfinite(v)
+            if solved and more_extreme(v, row.v_nd, row.limit):
                 rows[i] = replace(
                     row,
                     v_nd=v,
