@@ -613,19 +613,16 @@ def _refine_rows(
         wall += extra.wall_time_s
         improved = False
         for i, task, source in jobs:
-            rec = extra.records.get(task.key)
             row = rows[i]
-            spent = float(rec.result.get("solve_time_s", rec.elapsed_s)) if rec else 0.0
-            v = float(rec.result.get("v_nd", math.nan)) if rec else math.nan
-            solved = rec is not None and rec.status is PointStatus.SOLVED and math.isfinite(v)
-            if solved and more_extreme(v, row.v_nd, row.limit):
+            ref = PointRef(row.condition, row.limit, row.x_nd, task.key)
+            (alt,) = point_rows([ref], extra.records)  # its status, v_nd and time
+            spent = alt.solve_time_s
+            if alt.status is PointStatus.SOLVED and more_extreme(alt.v_nd, row.v_nd, row.limit):
                 rows[i] = replace(
-                    row,
-                    v_nd=v,
-                    message=f"{rec.message if rec else ''}; refined: the start from x_nd = "
-                    f"{source:g} was more extreme than {row.v_nd:.4f}",
+                    alt,
+                    message=f"{alt.message}; refined: the start from x_nd = {source:g} was "
+                    f"more extreme than {row.v_nd:.4f}",
                     solve_time_s=row.solve_time_s + spent,
-                    key=task.key,
                 )
                 improved = True
             else:
