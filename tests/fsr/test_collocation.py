@@ -203,3 +203,36 @@ def test_rates_must_match_the_state_count() -> None:
             residual=ca.Function("r", [x, z, u, t, p], [z]),
             rates=ca.Function("f", [x, z, u, t, p], [z]),
         )
+
+
+def _two_control_effort_problem() -> OptimalControlProblem:
+    """min_effort_problem with the acceleration shared by two controls: the optimum splits
+    it evenly, cost 12 / 2."""
+    x, xd, _, t, p = _syms()
+    u = ca.SX.sym("u", 2)
+    base = min_effort_problem()
+    return OptimalControlProblem(
+        n_x=2,
+        n_u=2,
+        n_p=1,
+        residual=_second_order(u[0] + u[1], x, xd, u, t, p),
+        lagrange=ca.Function("L", [x, xd, u, t, p], [ca.sumsqr(u)]),
+        x_bounds=base.x_bounds,
+        xdot_bounds=base.xdot_bounds,
+        u_bounds=(np.full(2, -np.inf), np.full(2, np.inf)),
+        duration_bounds_s=base.duration_bounds_s,
+        x0_bounds=base.x0_bounds,
+        xT_bounds=base.xT_bounds,
+    )
+
+
+def test_a_solution_seeds_a_problem_with_more_controls_and_not_fewer() -> None:
+    one = HermiteSimpson(min_effort_problem(), 8)
+    seed = one.solve([0.0], flat_guess(0.0, 0.0, 1.0))
+    two = HermiteSimpson(_two_control_effort_problem(), 8)
+    sol = two.solve([0.0], seed)  # its second control starts at zero
+    assert sol.success, sol.status
+    assert sol.objective == pytest.approx(6.0, rel=1e-7)
+    assert np.allclose(sol.u[:, 0], sol.u[:, 1], atol=1e-6)
+    with pytest.raises(InputError, match="2 controls"):
+        one.solve([0.0], sol)

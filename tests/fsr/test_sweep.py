@@ -380,3 +380,76 @@ def test_sweep_refines_a_poorer_local_optimum_from_its_other_neighbour(tmp_path:
                       PointCache(tmp_path / "b"), SerialExecutor(), progress=False,
                       point_function=fake_chain_point)  # fmt: skip
     assert {r.x_nd: r.v_nd for r in plain.rows}[-0.5] == pytest.approx(0.35)
+
+
+def test_perturbed_anchors_also_start_from_the_unperturbed_anchor_of_the_same_body() -> None:
+    from gaitfsr.fsr.grid import ANCHOR_X_ND
+    from gaitfsr.fsr.sweep import SEED_AND_GUESSES, STARTS
+
+    named = {c.name: c for c in thesis_conditions()}
+    tall = BodySpec(height_m=1.9)
+    conditions = [
+        named["vertical-1Hz-5cm-strict"],  # before its seed in the list: order must not matter
+        named["none-strict"],
+        named["vertical-3Hz-10cm-soft"],
+        Condition("tall-none", PerturbationKind.NONE, body=tall),
+        Condition("tall-vertical", PerturbationKind.VERTICAL, 1.0, 0.05, body=tall),
+    ]
+    positions = (-1.5, -1.25, -1.0)
+    settings = SweepSettings(positions_nd=positions)
+    tasks, refs = build_tasks(conditions, settings)
+    key = {(r.condition, r.limit, r.x_nd): r.key for r in refs}
+    by_key = {t.key: t for t in tasks}
+    for limit in Limit:
+        seed = key["none-strict", limit, ANCHOR_X_ND]
+        tall_seed = key["tall-none", limit, ANCHOR_X_ND]
+        for name, expected in (
+            ("vertical-1Hz-5cm-strict", seed),
+            ("vertical-3Hz-10cm-soft", seed),  # strict seed, soft problem: primal start only
+            ("tall-vertical", tall_seed),
+        ):
+            anchor = by_key[key[name, limit, ANCHOR_X_ND]]
+            assert anchor.after == expected and anchor.spec[STARTS] == SEED_AND_GUESSES
+            # the rest of the chain starts from its own anchor, as before
+            assert by_key[key[name, limit, -1.0]].after == anchor.key
+            assert STARTS not in by_key[key[name, limit, -1.0]].spec
+        for name in ("none-strict", "tall-none"):
+            assert by_key[key[name, limit, ANCHOR_X_ND]].after is None
+    # an unperturbed chain's keys do not depend on what else the sweep holds
+    _, alone_refs = build_tasks([named["none-strict"]], settings)
+    assert {r.key for r in alone_refs} <= set(key.values())
+    unseeded, _ = build_tasks(conditions, SweepSettings(positions_nd=positions, seed_anchors=False))
+    cold, _ = build_tasks(conditions, SweepSettings(positions_nd=positions, warm_starts=False))
+    for variant in (unseeded, cold):
+        assert not any(STARTS in t.spec for t in variant)
+    assert all(t.after is None for t in cold)
+
+
+@pytest.mark.slow
+def test_seeded_anchor_keeps_the_more_extreme_of_seed_and_guesses() -> None:
+    """A soft-contact anchor seeded by the strict unperturbed anchor (other layout: one
+    more control, started at zero) solves from both starts and keeps the more extreme."""
+    from gaitfsr.fsr.sweep import solve_point
+
+    named = {c.name: c for c in thesis_conditions()}
+    settings = SweepSettings(
+        positions_nd=(-1.25,), limits=(Limit.UPPER,), solver_options=_coarse_options()
+    )
+    tasks, _ = build_tasks([named["none-strict"], named["vertical-3Hz-5cm-soft"]], settings)
+    seed_task, anchor = tasks
+    assert anchor.after == seed_task.key
+    seed = solve_point(seed_task.spec)
+    assert seed.status is PointStatus.SOLVED and seed.warm is not None
+    both = solve_point(anchor.spec, seed.warm)
+    guesses_only = solve_point(anchor.spec)
+    assert both.status is guesses_only.status is PointStatus.SOLVED
+    assert both.result["start"] in ("seed", "guesses")
+    assert "start" not in guesses_only.result  # no seed given: the guesses alone
+    assert both.result["v_nd"] >= guesses_only.result["v_nd"] - 1e-9  # upper: larger is more
+    assert both.result["iterations"] > guesses_only.result["iterations"]  # it solved twice
+
+
+def _coarse_options() -> dict[str, Any]:
+    from gaitfsr.fsr.sweep import collocation_options
+
+    return collocation_options(n_intervals=10)

@@ -66,6 +66,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="do not re-solve points that look like poorer local optima than their "
         "neighbours (docs/sweeps.md)",
     )
+    p.add_argument(
+        "--no-seed-anchors",
+        action="store_true",
+        help="solve the first point of each perturbed condition from the guesses only, not "
+        "also from the unperturbed condition's solution (docs/sweeps.md, 'Anchors')",
+    )
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, help="start a Dask LocalCluster of N")
@@ -97,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         solver_options=default_solver_options(solver),
         warm_starts=not args.cold_starts,
         refine=not args.no_refine,
+        seed_anchors=not args.no_seed_anchors,
     )
     out: Path = args.out
     if out.exists() and not out.is_dir():

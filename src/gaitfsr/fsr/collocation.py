@@ -491,6 +491,11 @@ class HermiteSimpson:
 
         x = interp(guess.x)
         u = interp(guess.u)
+        if x.shape[1] != self.ocp.n_x or u.shape[1] != self.ocp.n_u:
+            raise InputError(
+                f"initial guess has {x.shape[1]} states and {u.shape[1]} controls per "
+                f"sample; this problem has {self.ocp.n_x} and {self.ocp.n_u}"
+            )
         if guess.z is not None:
             return self.pack(x, interp(guess.z), u, guess.duration_s)
         if guess.xdot is not None:
@@ -562,10 +567,9 @@ class HermiteSimpson:
             if warm:
                 args.update({"x0": start.w, "lam_x0": start.lam_x, "lam_g0": start.lam_g})
             else:
+                u = self._controls_for_guess(np.asarray(start.u, dtype=float))
                 args["x0"] = self.guess_vector(
-                    InitialGuess(
-                        start.time_s, start.x, start.u, start.duration_s, start.xdot, start.z
-                    )
+                    InitialGuess(start.time_s, start.x, u, start.duration_s, start.xdot, start.z)
                 )
         else:
             args["x0"] = self.guess_vector(start)
@@ -598,6 +602,17 @@ class HermiteSimpson:
             solve_cpu_s=cpu,
             z=z,
         )
+
+    def _controls_for_guess(self, u: FloatArray) -> FloatArray:
+        """Controls of another problem's solution as a guess for this one: controls this
+        problem adds at the end (e.g. a slack) start at zero."""
+        nu = self.ocp.n_u
+        if u.ndim != 2 or u.shape[1] > nu:
+            raise InputError(
+                f"a start with {u.shape[-1]} controls per point cannot seed a problem with "
+                f"{nu}; start from a guess instead"
+            )
+        return np.hstack([u, np.zeros((u.shape[0], nu - u.shape[1]))])
 
     def constraint_report(self, solution: CollocationSolution) -> ConstraintReport:
         """Evaluate the constraints at a solution, unscaled, block by block."""

@@ -317,13 +317,15 @@ def _solve_point(
     problem: FSRProblem,
     x_nd: float,
     neighbour: CollocationSolution | None,
+    guesses: bool = True,
 ) -> tuple[FSRPoint, CollocationSolution | None]:
     starts: list[Any] = []
     if neighbour is not None:
         starts.append(neighbour)
-    lo, hi = problem.formulation.duration_bounds_s
-    for frac in (0.5, 0.2, 0.8):
-        starts.append(problem.guess(x_nd, lo + frac * (hi - lo)))
+    if guesses or not starts:
+        lo, hi = problem.formulation.duration_bounds_s
+        for frac in (0.5, 0.2, 0.8):
+            starts.append(problem.guess(x_nd, lo + frac * (hi - lo)))
     total = 0.0
     cpu = 0.0
     iters = 0
@@ -466,6 +468,44 @@ def solve_boundary_point(
     solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
     point, _ = _solve_point(solver, problem, float(x_nd), start)
     return point
+
+
+def solve_boundary_point_seeded(
+    problem: FSRProblem,
+    x_nd: float,
+    seed: CollocationSolution,
+    n_intervals: int = DEFAULT_N_INTERVALS,
+    options: SolverOptions | None = None,
+    nlp: HermiteSimpson | None = None,
+) -> tuple[FSRPoint, str]:
+    """One boundary point solved twice, keeping the more extreme swing: from ``seed`` (the
+    solution of a related problem, e.g. the unperturbed one at the same x_nd and limit)
+    and from the heuristic guesses, as a point without a neighbour is.
+
+    The problem is not convex and the two starts can end 0.1 v_nd apart either way
+    (docs/sweeps.md, "Anchors"), so neither replaces the other. Returns the point (time
+    and iterations of both solves) and which start it came from: ``"seed"`` or
+    ``"guesses"``. Where neither solves, the guesses' status and message stand.
+    """
+    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    x = float(x_nd)
+    seeded, _ = _solve_point(solver, problem, x, seed, guesses=False)
+    guessed, _ = _solve_point(solver, problem, x, None)
+    chosen, origin = guessed, "guesses"
+    if seeded.status is PointStatus.SOLVED and seeded.v_nd is not None:
+        if (
+            guessed.status is not PointStatus.SOLVED
+            or guessed.v_nd is None
+            or more_extreme(seeded.v_nd, guessed.v_nd, problem.limit)
+        ):
+            chosen, origin = seeded, "seed"
+    point = replace(
+        chosen,
+        solve_time_s=seeded.solve_time_s + guessed.solve_time_s,
+        cpu_time_s=seeded.cpu_time_s + guessed.cpu_time_s,
+        iterations=seeded.iterations + guessed.iterations,
+    )
+    return point, origin
 
 
 ProgressCallback = Callable[[FSRPoint], None]

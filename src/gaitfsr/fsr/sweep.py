@@ -77,6 +77,10 @@ class SweepSettings:
     #: neighbours (:mod:`gaitfsr.fsr.audit`) from each neighbour, as further cached tasks,
     #: and report the most extreme swing found.
     refine: bool = True
+    #: With warm starts: the first point of a perturbed condition's chain is solved both
+    #: from the guesses and from the unperturbed condition's first point (same body,
+    #: limit and x_nd, when the sweep has it), keeping the more extreme swing.
+    seed_anchors: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -86,6 +90,7 @@ class SweepSettings:
             "solver_options": dict(self.solver_options),
             "warm_starts": self.chains,
             "refine": self.chains and self.refine,
+            "seed_anchors": self.chains and self.seed_anchors,
         }
 
     @property
@@ -97,19 +102,30 @@ class SweepSettings:
 TASK_KIND = "fsr-boundary-point"
 
 
+#: Spec field of a chain's first point that is solved both from a seed (the point named
+#: by ``warm_start_from``, of another condition) and from the guesses.
+STARTS = "starts"
+SEED_AND_GUESSES = "seed-and-guesses"
+
+
 def point_spec(
     condition: Condition,
     limit: Limit,
     x_nd: float,
     settings: SweepSettings,
     warm_start_from: str | None = None,
+    seeded: bool = False,
 ) -> dict[str, Any]:
     """Everything that determines one boundary point (the condition's *name* does not).
 
     ``warm_start_from``: the key of the point whose solution this one starts from (its
     answer may depend on it: the problem is not convex), or None for a cold start.
+    ``seeded``: that point is a seed from another condition, and this one is also
+    solved from the guesses (:func:`~gaitfsr.fsr.region.solve_boundary_point_seeded`).
     """
     spec: dict[str, Any] = {} if warm_start_from is None else {WARM_START_FROM: warm_start_from}
+    if seeded and warm_start_from is not None:
+        spec[STARTS] = SEED_AND_GUESSES
     return spec | {
         "task": TASK_KIND,
         "solver": settings.solver.value,
@@ -143,22 +159,50 @@ def build_tasks(
     positions = [float(x) for x in settings.positions_nd]
     order = sweep_order(positions)
     sources = warm_start_sources(positions)
-    for condition in conditions:
-        for limit in settings.limits:
-            keys: dict[int, str] = {}
-            built: dict[int, Task] = {}
-            for i in order:  # a source comes before the points that start from it
-                src = sources[i] if settings.chains else None
-                task = Task(
-                    point_spec(
-                        condition, limit, positions[i], settings, None if src is None else keys[src]
-                    )
+
+    def chain(condition: Condition, limit: Limit, seed: str | None) -> dict[int, Task]:
+        keys: dict[int, str] = {}
+        built: dict[int, Task] = {}
+        for rank, i in enumerate(order):  # a source comes before the points that start from it
+            src = sources[i] if settings.chains else None
+            if rank == 0 and seed is not None:
+                spec = point_spec(condition, limit, positions[i], settings, seed, seeded=True)
+            else:
+                spec = point_spec(
+                    condition, limit, positions[i], settings, None if src is None else keys[src]
                 )
-                keys[i], built[i] = task.key, task
+            task = Task(spec)
+            keys[i], built[i] = task.key, task
+        return built
+
+    # unperturbed strict chains first: their first points seed the perturbed conditions'
+    seeding = settings.chains and settings.seed_anchors and bool(order)
+    chains: dict[tuple[int, Limit], dict[int, Task]] = {}
+    seeds: dict[tuple[str, Limit], str] = {}
+    for n, condition in enumerate(conditions):
+        if _is_seed(condition):
+            for limit in settings.limits:
+                chains[n, limit] = chain(condition, limit, None)
+                seeds.setdefault((_body_id(condition), limit), chains[n, limit][order[0]].key)
+    for n, condition in enumerate(conditions):
+        for limit in settings.limits:
+            if (n, limit) not in chains:
+                seed = seeds.get((_body_id(condition), limit)) if seeding else None
+                chains[n, limit] = chain(condition, limit, seed)
+            built = chains[n, limit]
             for i, x in enumerate(positions):
                 tasks.append(built[i])
                 refs.append(PointRef(condition.name, limit, x, built[i].key))
     return tasks, refs
+
+
+def _is_seed(condition: Condition) -> bool:
+    """An unperturbed condition with strict contact: its anchors seed the others'."""
+    return condition.kind is PerturbationKind.NONE and condition.contact is ContactMode.STRICT
+
+
+def _body_id(condition: Condition) -> str:
+    return json.dumps(canonical(condition.body.to_dict()), sort_keys=True)
 
 
 def file_digest(path: Path) -> str:
@@ -414,7 +458,7 @@ def collocation_options(
 def problem_key(spec: Mapping[str, Any]) -> str:
     """What a point's built NLP depends on: its spec without x_nd and its warm start (the
     points of one chain share one NLP)."""
-    problem_spec = {k: v for k, v in spec.items() if k not in ("x_nd", WARM_START_FROM)}
+    problem_spec = {k: v for k, v in spec.items() if k not in ("x_nd", WARM_START_FROM, STARTS)}
     return json.dumps(canonical(problem_spec), sort_keys=True)
 
 
@@ -441,7 +485,12 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
     from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, ReactionConstraint
     from gaitfsr.fsr.problem import Limit as ProblemLimit
-    from gaitfsr.fsr.region import body_model, reachable_range_nd, solve_boundary_point
+    from gaitfsr.fsr.region import (
+        body_model,
+        reachable_range_nd,
+        solve_boundary_point,
+        solve_boundary_point_seeded,
+    )
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value
@@ -483,7 +532,11 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
             "a toe-off posture within the posture box can reach",
         )
     start = solution_from_warm_arrays(warm) if warm is not None else None
-    point = solve_boundary_point(problem, x_nd, n_intervals, ipopt, nlp=nlp, start=start)
+    origin: str | None = None
+    if start is not None and spec.get(STARTS) == SEED_AND_GUESSES:
+        point, origin = solve_boundary_point_seeded(problem, x_nd, start, n_intervals, ipopt, nlp)
+    else:
+        point = solve_boundary_point(problem, x_nd, n_intervals, ipopt, nlp=nlp, start=start)
     result: dict[str, Any] = {
         "solve_time_s": point.solve_time_s,
         "iterations": point.iterations,
@@ -491,6 +544,8 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         "max_defect": point.max_defect,
         "warm_started": start is not None,
     }
+    if origin is not None:
+        result["start"] = origin
     if point.v_nd is not None:
         result["v_nd"] = float(point.v_nd)
     arrays = warm_arrays(point.trajectory) if point.trajectory is not None else None
