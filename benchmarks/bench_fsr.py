@@ -3,7 +3,10 @@
 ``run()`` computes the whole unperturbed FSR (2 limits x 10 positions, warm-started sweep,
 one core) and reports: the median solve time per boundary point, the wall time of the
 region, the change of v_nd when the mesh is doubled, and the largest distance from the
-thesis's Table 2 (f = A = 0) limits over x_nd in [-2, -1]. It also writes the region
+thesis's Table 2 (f = A = 0) limits over x_nd in [-2, -1]. Beside the times: the region's
+IPOPT iterations (the same on any machine) and the CPU time per iteration (the machine's
+speed; it varied by 20 % between runs of identical work here). Their targets split the
+issue's 45 s: 2,250 iterations at 20 ms each. It also writes the region
 (``benchmarks/out/fsr_unperturbed.json``) and the Fig. 7-like figure next to it.
 """
 
@@ -54,6 +57,11 @@ def run() -> list[Result]:
     median_s = float(np.median(times)) if times else float("inf")
     cpus = [p.cpu_time_s for p in result.points if p.status is PointStatus.SOLVED]
     median_cpu_s = float(np.median(cpus)) if cpus else float("inf")
+    # iterations do not depend on the machine's speed, the time per iteration does: the
+    # two say whether a slower run did more work or ran on a slower (or busier) machine
+    iterations = sum(p.iterations for p in result.points)
+    solve_cpu_s = sum(p.cpu_time_s for p in result.points)
+    ms_per_iteration = 1e3 * solve_cpu_s / iterations if iterations else float("inf")
 
     # thesis comparison over x_nd in [-2, -1] (solved points there)
     dev: dict[Limit, float] = {}
@@ -82,6 +90,8 @@ def run() -> list[Result]:
         Result("fsr: median CPU time per point (warm sweep)", median_cpu_s, "s", 2.0, False),
         Result("fsr: unperturbed region, 2 x 10 points", region_s, "s", 45.0, False),
         Result("fsr: unperturbed region, CPU time", region_cpu_s, "s", 45.0, False),
+        Result("fsr: IPOPT iterations in the region", float(iterations), "", 2250.0, False),
+        Result("fsr: CPU time per IPOPT iteration", ms_per_iteration, "ms", 20.0, False),
         Result(
             f"fsr: |dv_nd| N={DEFAULT_N_INTERVALS} -> 2N at x=-1.25", mesh_change, "", 0.005, False
         ),
