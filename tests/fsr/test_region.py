@@ -25,7 +25,7 @@ from gaitfsr.fsr.region import (
     solve_boundary_point,
 )
 from gaitfsr.model.anthropometry import winter
-from gaitfsr.model.perturbation import NO_PERTURBATION, vertical
+from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation, vertical
 
 MESH = 10
 X_ND = -1.25
@@ -179,3 +179,31 @@ def test_refining_the_mesh_moves_the_lower_limit_by_less_than_0_005(region: FSRR
     assert fine.status is PointStatus.SOLVED, fine.message
     assert coarse.v_nd is not None and fine.v_nd is not None
     assert abs(fine.v_nd - coarse.v_nd) < 0.005
+
+
+@pytest.mark.slow
+def test_perturbed_region_keeps_the_more_extreme_of_seeded_and_guessed_first_point() -> None:
+    from gaitfsr.model.perturbation import rotation
+
+    tilt = rotation(math.radians(5.0), 1.0)
+
+    def upper_at_anchor(perturbation: Perturbation, seed_anchors: bool = True) -> FSRResult:
+        return compute_fsr(
+            winter(),
+            perturbation,
+            [X_ND],
+            limits=[Limit.UPPER],
+            n_intervals=MESH,
+            refine=False,
+            seed_anchors=seed_anchors,
+        )
+
+    seeded, plain = upper_at_anchor(tilt), upper_at_anchor(tilt, seed_anchors=False)
+    (a,), (b,) = seeded.points, plain.points
+    assert a.status is b.status is PointStatus.SOLVED
+    assert "first point: from the" in a.message and "first point" not in b.message
+    assert seeded.inputs["seed_anchors"] and not plain.inputs["seed_anchors"]
+    assert a.v_nd is not None and b.v_nd is not None and a.v_nd >= b.v_nd - 1e-9
+    assert a.iterations > b.iterations  # solved from both starts
+    # an unperturbed region has nothing to seed from
+    assert not upper_at_anchor(NO_PERTURBATION).inputs["seed_anchors"]

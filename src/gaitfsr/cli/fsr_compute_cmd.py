@@ -62,6 +62,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="collocation: do not re-solve points that look like poorer local optima "
         "than their neighbours",
     )
+    p.add_argument(
+        "--no-seed-anchors",
+        action="store_true",
+        help="collocation, under a perturbation: solve each limit's first point from the "
+        "guesses only, not also from the unperturbed solution there",
+    )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
     p.add_argument(
         "--toe-reaction",
@@ -199,6 +205,7 @@ def run(args: argparse.Namespace) -> int:
                 n_intervals=mesh,
                 progress=tick,
                 refine=not args.no_refine,
+                seed_anchors=not args.no_seed_anchors,
             )
     if args.out is not None:
         out = Path(args.out)

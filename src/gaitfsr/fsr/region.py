@@ -43,7 +43,7 @@ from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
-from gaitfsr.model.perturbation import Perturbation
+from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation, PerturbationKind
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -522,6 +522,7 @@ def compute_fsr(
     model: tuple[SwingDynamics, JointActuators] | None = None,
     progress: ProgressCallback | None = None,
     refine: bool = True,
+    seed_anchors: bool = True,
 ) -> FSRResult:
     """Solve both FSR limits at every position and fit Eq. 3.5 (thesis §3.3.1).
 
@@ -533,6 +534,10 @@ def compute_fsr(
     ``refine``: re-solve each point that looks like a poorer local optimum than its
     neighbours (:func:`gaitfsr.fsr.audit.suspect_points`) from each solved neighbour, and
     keep the most extreme swing found (one round; a smooth region costs nothing extra).
+    ``seed_anchors``: under a perturbation, the first position of each limit is solved
+    both from the guesses and from the unperturbed problem's solution there (strict
+    contact, same body), keeping the more extreme swing, as a sweep does
+    (:func:`solve_boundary_point_seeded`; not with a custom ``model``).
     """
     form = formulation or FSRFormulation()
     xs = [float(v) for v in np.atleast_1d(np.asarray(positions, dtype=float))]
@@ -552,7 +557,18 @@ def compute_fsr(
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
         nlp = HermiteSimpson(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
-        for i in sweep_order(xs):
+        order = sweep_order(xs)
+        seed: CollocationSolution | None = None
+        if (
+            seed_anchors
+            and model is None
+            and reason is None
+            and reach[0] <= xs[order[0]] <= reach[1]
+        ):
+            seed = _unperturbed_anchor(
+                body, perturbation, limit, form, xs[order[0]], n_intervals, options
+            )
+        for i in order:
             x_nd = xs[i]
             t0 = time.perf_counter()
             if reason is not None:
@@ -571,7 +587,13 @@ def compute_fsr(
                 # on both sides, so the last solution may lie on the other side)
                 near = min(solved, key=lambda v: abs(v - x_nd), default=None)
                 start = solved[near] if near is not None else None
-                point, sol = _solve_point(nlp, problem, x_nd, start)
+                if start is None and seed is not None:
+                    point, origin = solve_boundary_point_seeded(problem, x_nd, seed, nlp=nlp)
+                    point = replace(point, message=point.message + _ANCHOR_NOTE[origin])
+                    sol = point.trajectory if point.status is PointStatus.SOLVED else None
+                    seed = None
+                else:
+                    point, sol = _solve_point(nlp, problem, x_nd, start)
                 if sol is not None:
                     solved[x_nd] = sol
             points.append(point)
@@ -594,12 +616,43 @@ def compute_fsr(
         "formulation": form.to_dict(),
         "n_intervals": n_intervals,
         "refine": refine,
+        "seed_anchors": seed_anchors
+        and model is None
+        and perturbation.kind is not PerturbationKind.NONE,
         "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
         "actuators": act.source,
         "toe_reaction": form.toe_reaction.value,
         "n_joints": N_JOINTS,
     }
     return FSRResult(tuple(points), fits, inputs)
+
+
+#: What a perturbed region's first point says about its two starts.
+_ANCHOR_NOTE = {
+    "seed": "; first point: from the unperturbed solution (more extreme than from the guesses)",
+    "guesses": "; first point: from the guesses (the unperturbed solution's start was not "
+    "more extreme)",
+}
+
+
+def _unperturbed_anchor(
+    body: BodyParameters,
+    perturbation: Perturbation,
+    limit: Limit,
+    form: FSRFormulation,
+    x_nd: float,
+    n_intervals: int,
+    options: SolverOptions,
+) -> CollocationSolution | None:
+    """The unperturbed, strict-contact solution at ``x_nd``: the seed of a perturbed
+    problem's first point (None for an unperturbed problem, or where it does not solve)."""
+    if perturbation.kind is PerturbationKind.NONE:
+        return None
+    strict = form.with_(toe_reaction=ReactionConstraint.HARD)
+    dyn, act = body_model(body, NO_PERTURBATION, strict)
+    problem = FSRProblem(body, NO_PERTURBATION, limit, dyn, act, strict)
+    point = solve_boundary_point(problem, x_nd, n_intervals, options)
+    return point.trajectory if point.status is PointStatus.SOLVED else None
 
 
 @dataclass(frozen=True, slots=True)
