@@ -453,3 +453,18 @@ def _coarse_options() -> dict[str, Any]:
     from gaitfsr.fsr.sweep import collocation_options
 
     return collocation_options(n_intervals=10)
+
+
+def test_points_csv_says_which_start_a_seeded_anchor_kept() -> None:
+    from gaitfsr.fsr.cache import PointRecord
+    from gaitfsr.fsr.sweep import PointRef, point_rows
+
+    def row(result: dict[str, Any]) -> str:
+        ref = PointRef("c", Limit.UPPER, -1.25, "k")
+        rec = PointRecord("k", {}, PointStatus.SOLVED, {"v_nd": 0.4} | result, "ok", 1.0)
+        (out,) = point_rows([ref], {"k": rec})
+        return out.message
+
+    assert "unperturbed solution (more extreme" in row({"start": "seed"})
+    assert "from the guesses" in row({"start": "guesses"})
+    assert row({}) == "ok"

@@ -589,7 +589,7 @@ def compute_fsr(
                 start = solved[near] if near is not None else None
                 if start is None and seed is not None:
                     point, origin = solve_boundary_point_seeded(problem, x_nd, seed, nlp=nlp)
-                    point = replace(point, message=point.message + _ANCHOR_NOTE[origin])
+                    point = replace(point, message=point.message + ANCHOR_NOTES[origin])
                     sol = point.trajectory if point.status is PointStatus.SOLVED else None
                     seed = None
                 else:
@@ -627,8 +627,8 @@ def compute_fsr(
     return FSRResult(tuple(points), fits, inputs)
 
 
-#: What a perturbed region's first point says about its two starts.
-_ANCHOR_NOTE = {
+#: What a perturbed region's first point says about its two starts (``points.csv`` too).
+ANCHOR_NOTES = {
     "seed": "; first point: from the unperturbed solution (more extreme than from the guesses)",
     "guesses": "; first point: from the guesses (the unperturbed solution's start was not "
     "more extreme)",

@@ -43,6 +43,7 @@ from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunctio
 from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_limit
 from gaitfsr.fsr.grid import sweep_order, warm_start_sources
 from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
 
@@ -260,7 +261,7 @@ def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> 
                 ref.x_nd,
                 status,
                 v,
-                rec.message,
+                rec.message + ANCHOR_NOTES.get(str(rec.result.get("start")), ""),
                 float(rec.result.get("solve_time_s", rec.elapsed_s)),
                 ref.key,
             )
