@@ -19,6 +19,7 @@ from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError
 from gaitfsr.fsr.cache import PointCache, PointStatus
 from gaitfsr.fsr.conditions import resolve_conditions
 from gaitfsr.fsr.executors import make_executor
+from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.fsr.sweep import (
     DEFAULT_POSITIONS_ND,
     SolverName,
@@ -139,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
         emit_json(summary)
     else:
         refined = sum("refined:" in r.message for r in result.rows)
+        seeded = [r for r in result.rows if any(n in r.message for n in ANCHOR_NOTES.values())]
+        from_seed = sum(ANCHOR_NOTES["seed"] in r.message for r in seeded)
         print(
             f"{len(result.conditions)} condition(s), {len(result.rows)} points: "
             f"{counts['solved']} solved, {counts['infeasible']} infeasible, "
@@ -146,6 +149,11 @@ def run(args: argparse.Namespace) -> int:
             f"task(s) computed, {result.summary.reused} reused from the cache, "
             f"in {result.summary.wall_time_s:.1f} s on {result.summary.executor}"
         )
+        if seeded:
+            print(
+                f"  first points of perturbed chains: {from_seed} of {len(seeded)} kept the "
+                "swing found from the unperturbed solution, the others the guesses'"
+            )
         for name, path in paths.items():
             print(f"  {name}: {path}")
     if counts["solved"] == 0:
