@@ -482,7 +482,7 @@ def solve_boundary_point_seeded(
     solution of a related problem, e.g. the unperturbed one at the same x_nd and limit)
     and from the heuristic guesses, as a point without a neighbour is.
 
-    The problem is not convex and the two starts can end 0.1 v_nd apart either way
+    The problem is not convex and the two starts can end up to 0.14 v_nd apart either way
     (docs/sweeps.md, "Anchors"), so neither replaces the other. Returns the point (time
     and iterations of both solves) and which start it came from: ``"seed"`` or
     ``"guesses"``. Where neither solves, the guesses' status and message stand.
