@@ -550,6 +550,8 @@ def compute_fsr(
         raise InputError("limits must name at least one of 'lower', 'upper'")
     dyn, act = model if model is not None else body_model(body, perturbation, form)
     options = solver or SolverOptions()
+    # a perturbed problem's first points also start from the unperturbed solution
+    seeding = seed_anchors and model is None and perturbation.kind is not PerturbationKind.NONE
     points: list[FSRPoint] = []
     for limit in lims:
         problem = FSRProblem(body, perturbation, limit, dyn, act, form)
@@ -559,15 +561,8 @@ def compute_fsr(
         solved: dict[float, CollocationSolution] = {}
         order = sweep_order(xs)
         seed: CollocationSolution | None = None
-        if (
-            seed_anchors
-            and model is None
-            and reason is None
-            and reach[0] <= xs[order[0]] <= reach[1]
-        ):
-            seed = _unperturbed_anchor(
-                body, perturbation, limit, form, xs[order[0]], n_intervals, options
-            )
+        if seeding and reason is None and reach[0] <= xs[order[0]] <= reach[1]:
+            seed = _unperturbed_anchor(body, limit, form, xs[order[0]], n_intervals, options)
         for i in order:
             x_nd = xs[i]
             t0 = time.perf_counter()
@@ -616,9 +611,7 @@ def compute_fsr(
         "formulation": form.to_dict(),
         "n_intervals": n_intervals,
         "refine": refine,
-        "seed_anchors": seed_anchors
-        and model is None
-        and perturbation.kind is not PerturbationKind.NONE,
+        "seed_anchors": seeding,
         "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
         "actuators": act.source,
         "toe_reaction": form.toe_reaction.value,
@@ -637,7 +630,6 @@ ANCHOR_NOTES = {
 
 def _unperturbed_anchor(
     body: BodyParameters,
-    perturbation: Perturbation,
     limit: Limit,
     form: FSRFormulation,
     x_nd: float,
@@ -645,9 +637,7 @@ def _unperturbed_anchor(
     options: SolverOptions,
 ) -> CollocationSolution | None:
     """The unperturbed, strict-contact solution at ``x_nd``: the seed of a perturbed
-    problem's first point (None for an unperturbed problem, or where it does not solve)."""
-    if perturbation.kind is PerturbationKind.NONE:
-        return None
+    problem's first point (None where it does not solve)."""
     strict = form.with_(toe_reaction=ReactionConstraint.HARD)
     dyn, act = body_model(body, NO_PERTURBATION, strict)
     problem = FSRProblem(body, NO_PERTURBATION, limit, dyn, act, strict)
