@@ -66,6 +66,44 @@ def test_leave_one_out_is_exact_on_a_quadratic_and_nan_when_too_few() -> None:
         suspect_points(X, X, Limit.UPPER, tolerance_nd=0.0)
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    n=st.integers(3, 4),
+    a2=st.floats(-0.5, 0.5),
+    a3=st.floats(-0.4, 0.4),
+    dip=st.floats(0.05, 0.4),
+    data=st.data(),
+)
+def test_a_short_grid_is_judged_by_a_straight_line(
+    n: int, a2: float, a3: float, dip: float, data: st.DataObject
+) -> None:
+    """Three or four positions: too few for the quadratic, enough for a line (of three
+    positions only the middle one: a short end looks like a long other end)."""
+    x = np.linspace(-1.5, -1.0, n)
+    k = data.draw(st.integers(1, 1) if n == 3 else st.integers(0, n - 1))
+    v = a2 * x + a3
+    upper = v.copy()
+    upper[k] -= dip
+    assert list(np.flatnonzero(suspect_points(x, upper, Limit.UPPER))) == [k]
+    lower = v.copy()
+    lower[k] += dip
+    assert list(np.flatnonzero(suspect_points(x, lower, Limit.LOWER))) == [k]
+    # a more extreme point is never suspect itself
+    assert not suspect_points(x, lower - 2 * dip * (lower > v), Limit.LOWER)[k]
+    assert not suspect_points(x, upper + 2 * dip * (upper < v), Limit.UPPER)[k]
+
+
+def test_the_chord_of_a_thesis_curvature_flags_nothing() -> None:
+    x = np.array([-1.5, -1.25, -1.0])
+    for a1 in (-0.2, 0.2):
+        v = a1 * x**2 - 0.2 * x + 0.1
+        for limit in Limit:
+            assert not suspect_points(x, v, limit).any()
+    assert not suspect_points(x[:2], np.array([0.5, 0.1]), Limit.UPPER).any()
+    with pytest.raises(InputError, match="degree"):
+        leave_one_out_residuals(x, x, degree=3)
+
+
 class _FakeSolution:
     def __init__(self, v: float) -> None:
         self.v = v

@@ -51,7 +51,17 @@ def test_both_limits_solve_with_small_defects_and_lower_below_upper(region: FSRR
         assert p.duration_s is not None and lo - 1e-6 <= p.duration_s <= hi + 1e-6
 
 
-def test_limits_vary_smoothly_with_position(region: FSRResult) -> None:
+@pytest.fixture(scope="module")
+def region_default_mesh() -> FSRResult:
+    """The same positions on the default mesh: N = 10 is too coarse for the upper
+    limit's value (docs/fsr.md: 0.15 from N = 10 to 20), and its local optima scatter
+    by as much, so smoothness is judged where answers are computed."""
+    return compute_fsr(winter(), NO_PERTURBATION, POSITIONS)
+
+
+@pytest.mark.slow
+def test_limits_vary_smoothly_with_position(region_default_mesh: FSRResult) -> None:
+    region = region_default_mesh
     for limit in Limit:
         _, v = region.solved(limit)
         # equally spaced by 0.25 foot lengths: neighbours differ by well under the

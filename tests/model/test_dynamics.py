@@ -45,6 +45,28 @@ def test_forward_solves_residual(rng: np.random.Generator) -> None:
         assert np.max(np.abs(r)) < 1e-9 * BODY.mass_kg * 9.81
 
 
+def test_newton_euler_residual_equals_lagrange_form(rng: np.random.Generator) -> None:
+    """Two formulations of one set of equations: the residual (projected Newton-Euler)
+    against M qdd + h - B^T tau - Q_contact from the Lagrangian, at arbitrary accelerations,
+    with base motion about an off-toe pivot and the contact elements on."""
+    from gaitfsr.model.contact import contact_parameters
+    from gaitfsr.model.joints import JOINT_MATRIX
+
+    model = SwingModel(BODY, contact=contact_parameters(BODY, 4), pivot_xy_m=(0.3, -0.05))
+    for _ in range(10):
+        q = np.array([0.1, 1.5, 1.7, 1.55, 1.6, 1.4, 0.0]) + rng.uniform(-0.3, 0.3, 7)
+        qd, qdd = rng.uniform(-3, 3, 7), rng.uniform(-30, 30, 7)
+        tau, base = rng.uniform(-60, 60, 6), rng.uniform(-2, 2, 6)
+        lagrange = (
+            np.array(model.mass_matrix(q)) @ qdd
+            + np.array(model.bias(q, qd, base)).ravel()
+            - JOINT_MATRIX.T @ tau
+            - np.array(model.contact_forces(q, qd, base)[0]).ravel()
+        )
+        ours = np.array(model.residual(q, qd, qdd, tau, base)).ravel()
+        np.testing.assert_allclose(ours, lagrange, atol=1e-9 * BODY.mass_kg * 9.81)
+
+
 def test_ldl_solve_against_numpy(rng: np.random.Generator) -> None:
     a = rng.normal(size=(7, 7))
     spd = a @ a.T + 7 * np.eye(7)

@@ -82,6 +82,25 @@ def test_base_motion_and_toe_reaction_match_mujoco(body, model, rng, base) -> No
         np.testing.assert_allclose(ours, toe_force, atol=1e-9 * scale)
 
 
+@pytest.mark.parametrize(
+    "base",
+    [np.zeros(6), np.array([-0.03, -0.2, 12.0, -0.04, -0.6, 5.0])],
+)
+def test_residual_at_any_acceleration_matches_mujoco_inverse_dynamics(  # type: ignore[no-untyped-def]
+    model, rng, base
+) -> None:
+    """The residual (projected Newton-Euler) at accelerations that solve nothing: the
+    generalized forces MuJoCo's recursive inverse dynamics needs for them, plus ours."""
+    oracle = MujocoBody.build(model.body, floating_toe=True)
+    scale = model.total_mass_kg * 9.81
+    for _ in range(10):
+        q, qd = _random_state(rng)
+        qdd, tau = rng.uniform(-30, 30, 7), rng.uniform(-50, 50, 6)
+        _, needed = oracle.inverse_with_base(q, qd, qdd, base, PIVOT)
+        ours = np.array(model.residual(q, qd, qdd, tau, base)).ravel()
+        np.testing.assert_allclose(ours, needed - generalized_forces(tau), atol=1e-9 * scale)
+
+
 def test_contact_forces_and_toe_reaction_match_mujoco(body, rng) -> None:  # type: ignore[no-untyped-def]
     """With contact: our Q_contact (J^T f) and toe reaction m a - m g - F_contact against
     MuJoCo applying the same element forces at the same body-fixed points (mj_applyFT)."""

@@ -155,6 +155,11 @@ class SolverOptions:
     mumps_pivot_order: int = 7
     warm_start_mu_init: float = 1e-5
     warm_start_bound_push: float = 1e-6
+    #: IPOPT's ``max_soc`` in warm starts: no second-order corrections. From a neighbour's
+    #: solution the corrected steps can cycle (objective converged, constraint violation
+    #: swinging between 1e-4 and 1e-1 for 1,500 iterations); without them three regions
+    #: took 25-40 % fewer iterations to limits as extreme (docs/fsr.md).
+    warm_start_max_soc: int = 0
     cold_mu_init: float = 0.1
     mu_strategy: str = "monotone"
     single_thread: bool = True
@@ -187,6 +192,7 @@ class SolverOptions:
                     "warm_start_slack_bound_push": self.warm_start_bound_push,
                     "warm_start_slack_bound_frac": self.warm_start_bound_push,
                     "warm_start_mult_bound_push": self.warm_start_bound_push,
+                    "max_soc": self.warm_start_max_soc,
                 }
             )
         else:

@@ -54,6 +54,9 @@ from gaitfsr.model.perturbation import Axis, Perturbation
 from gaitfsr.units import G
 
 FloatArray = npt.NDArray[np.float64]
+#: Common-subexpression elimination for the functions the NLP differentiates (fewer
+#: operations in their Jacobians and Hessians; the values are the same).
+_CSE = {"cse": True}
 
 NQ, NJ = N_COORDINATES, N_JOINTS
 N_X = 2 * NQ + NJ
@@ -369,7 +372,7 @@ class FSRProblem:
         s = self._parts(x, xd, u, t)
         w = self.weight_n
         force_scale = w * self.body.height_m / 10.0
-        dyn = ca.Function("fsr_residual", [x, xd, u, t, p], [s["residual"] / force_scale])
+        dyn = ca.Function("fsr_residual", [x, xd, u, t, p], [s["residual"] / force_scale], _CSE)
         rates = ca.Function("fsr_rates", [x, xd, u, t, p], [ca.vertcat(s["qd"], xd, s["ad"])])
         xdot_sym = ca.SX.sym("xdot", N_X)
         z_of_xdot = ca.Function("fsr_z", [x, xdot_sym, u, t, p], [xdot_sym[NQ : 2 * NQ]])
@@ -394,7 +397,7 @@ class FSRProblem:
         for j in range(NJ):
             rows.append((s["phi"][j], float(rom_lo[j]), float(rom_hi[j])))
             rows.append((s["phid"][j], -float(vmax[j]), float(vmax[j])))
-        path = ca.Function("fsr_path", [x, xd, u, t, p], [ca.vertcat(*[r[0] for r in rows])])
+        path = ca.Function("fsr_path", [x, xd, u, t, p], [ca.vertcat(*[r[0] for r in rows])], _CSE)
         path_lb = np.array([r[1] for r in rows])
         path_ub = np.array([r[2] for r in rows])
 
@@ -449,7 +452,8 @@ class FSRProblem:
             brows.append((x0[NQ + int(Segment.HAT)], -w_hat, w_hat))
         dh = pT["hat_com_bos"][1] - p0["hat_com_bos"][1]
         brows.append((dh, -form.hat_height_tolerance_m, form.hat_height_tolerance_m))
-        boundary = ca.Function("fsr_boundary", [x0, xT, T, p], [ca.vertcat(*[b[0] for b in brows])])
+        boundary_rows = ca.vertcat(*[b[0] for b in brows])
+        boundary = ca.Function("fsr_boundary", [x0, xT, T, p], [boundary_rows], _CSE)
         b_lb = np.array([b[1] for b in brows])
         b_ub = np.array([b[2] for b in brows])
 

@@ -102,6 +102,54 @@ def ldl_solve(m: Any, b: Any) -> Any:
     return ca.vertcat(*x)
 
 
+def projected_newton_euler(
+    q: Any,
+    qd: Any,
+    qdd: Any,
+    base: Any,
+    segment_com: Any,
+    masses_kg: FloatArray,
+    inertias_kgm2: FloatArray,
+    pivot_xy_m: tuple[float, float],
+    gravity_m_s2: float,
+) -> Any:
+    """Inertial and gravity forces on the absolute angles ``q``: ``M(q) qdd + h``.
+
+    d'Alembert's principle projected on the partial velocities (Kane's form), the same
+    equations of motion as the Lagrange form of the module docstring (thesis §3.3.1)::
+
+        sum_k m_k J_k^T R^T (r_k'' + g e_y) + I_k (qdd_k + phidd_b),    J_k = dp_k/dq,
+
+    with the lab acceleration of segment COM ``k`` written in BOS axes (``S`` = rotation by
+    +90 deg, ``rel_k = p_k - pivot``)::
+
+        R^T (r_k'' + g e_y) = (ydd_b + g)(sin phi_b, cos phi_b) + p_k'' + 2 phid_b S p_k'
+                              + phidd_b S rel_k - phid_b^2 rel_k.
+
+    ``segment_com`` (2, 7) are the COMs in BOS coordinates as expressions of ``q``; ``p'``
+    and ``p''`` come from forward-mode derivatives and ``J^T`` from one reverse sweep.
+    """
+    px, py = pivot_xy_m
+    y_dd = base[BaseIndex.YDD]
+    phi, phid, phidd = base[BaseIndex.PHI], base[BaseIndex.PHID], base[BaseIndex.PHIDD]
+    up_in_bos = (y_dd + gravity_m_s2) * ca.vertcat(ca.sin(phi), ca.cos(phi))
+    forces = ca.DM(np.asarray(inertias_kgm2, dtype=float)) * (qdd + phidd)
+    for k, mass in enumerate(np.asarray(masses_kg, dtype=float)):
+        p = segment_com[:, k]
+        v = ca.jtimes(p, q, qd)
+        acc = ca.jtimes(v, q, qd) + ca.jtimes(p, q, qdd)
+        rel = p - ca.DM([px, py])
+        lab_acc = (
+            up_in_bos
+            + acc
+            + 2 * phid * ca.vertcat(-v[1], v[0])
+            + phidd * ca.vertcat(-rel[1], rel[0])
+            - phid**2 * rel
+        )
+        forces = forces + ca.jtimes(p, q, float(mass) * lab_acc, True)  # J^T (m a)
+    return forces
+
+
 def _rot(phi: Any, v: Any) -> Any:
     c, s = ca.cos(phi), ca.sin(phi)
     return ca.vertcat(c * v[0] - s * v[1], s * v[0] + c * v[1])
@@ -121,7 +169,9 @@ class SwingModel:
     - ``contact_forces(q, qd, base) -> (Q_contact (7), f_stance (n, 2), f_swing (n, 2))``:
       per-element forces on the foot, columns [tangential along BOS +x, normal along BOS +y]
       (zeros, n = 0, without contact)
-    - ``residual(q, qd, qdd, tau (6), base) -> M qdd + h - B^T tau - Q_contact (7)``
+    - ``residual(q, qd, qdd, tau (6), base) -> M qdd + h - B^T tau - Q_contact (7)``, built
+      by :func:`projected_newton_euler` (the cheaper form for exact derivatives); ``forward``
+      uses the Lagrange form, so the two formulations check each other
     - ``forward(q, qd, tau, base) -> qdd (7)``
     - ``points(q, qd, base) -> named outputs`` (:func:`gaitfsr.model.kinematics.points_function`)
     - ``toe_reaction(q, qd, qdd, base) -> F (2)``: force of the BOS on the stance toe, lab
@@ -240,7 +290,13 @@ class SwingModel:
         b_t = ca.DM(JOINT_MATRIX.T)
         generalized = ca.mtimes(b_t, tau) + q_contact
         qdd_expr = ldl_solve(mass_matrix, generalized - bias)
-        residual = ca.mtimes(mass_matrix, qdd) + bias - generalized
+        # The implicit equations (what the collocation solver differentiates twice) from
+        # the second, cheaper formulation: same equations, ~half the operations of
+        # M qdd + h, and a third of those of its Hessian (tests compare the two).
+        inertial = projected_newton_euler(
+            q, qd, qdd, base, pts.segment_com, masses, inertias, self.pivot_xy_m, g
+        )
+        residual = inertial - generalized
 
         # Whole-body COM acceleration in the lab, for the toe reaction (Newton's 2nd law).
         s = ca.vertcat(q, y_b, phi)
