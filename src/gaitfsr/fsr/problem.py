@@ -567,12 +567,14 @@ class FSRProblem:
             return float(np.asarray(out["com_minus_toe_lab"]).ravel()[0]) / fl - x_nd
 
         lo, hi = -1.0, 1.0
+        f_lo = com_x(lo)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if com_x(lo) * com_x(mid) <= 0:
+            f_mid = com_x(mid)
+            if f_lo * f_mid <= 0:
                 hi = mid
             else:
-                lo = mid
+                lo, f_lo = mid, f_mid
         lean = 0.5 * (lo + hi)
         q = segment_angles(0.0, joints) + lean
         q[int(Segment.RIGHT_FOOT)] = 0.0
