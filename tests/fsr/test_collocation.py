@@ -236,3 +236,12 @@ def test_a_solution_seeds_a_problem_with_more_controls_and_not_fewer() -> None:
     assert np.allclose(sol.u[:, 0], sol.u[:, 1], atol=1e-6)
     with pytest.raises(InputError, match="2 controls"):
         one.solve([0.0], sol)
+
+
+def test_warm_starts_take_no_second_order_corrections_cold_starts_keep_ipopts() -> None:
+    """A warm start's second-order corrections cycled on the FSR problems (docs/fsr.md):
+    off in warm starts, IPOPT's own default (4) in cold ones; a chosen value is passed."""
+    options = SolverOptions()
+    assert options.ipopt_options(warm=True)["max_soc"] == 0
+    assert "max_soc" not in options.ipopt_options(warm=False)
+    assert SolverOptions(warm_start_max_soc=4).ipopt_options(warm=True)["max_soc"] == 4
