@@ -8,7 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import leave_one_out_residuals, suspect_points
+from gaitfsr.fsr.audit import (
+    CHORD_CURVATURE_ND,
+    chord_shortfalls,
+    leave_one_out_residuals,
+    suspect_points,
+)
 from gaitfsr.fsr.problem import Limit
 
 X = np.linspace(-2.25, 0.0, 10)
@@ -69,39 +74,44 @@ def test_leave_one_out_is_exact_on_a_quadratic_and_nan_when_too_few() -> None:
 @settings(max_examples=40, deadline=None)
 @given(
     n=st.integers(3, 4),
+    a1=st.floats(-0.15, 0.15),
     a2=st.floats(-0.5, 0.5),
-    a3=st.floats(-0.4, 0.4),
-    dip=st.floats(0.05, 0.4),
+    dip=st.floats(0.06, 0.4),
     data=st.data(),
 )
-def test_a_short_grid_is_judged_by_a_straight_line(
-    n: int, a2: float, a3: float, dip: float, data: st.DataObject
+def test_a_short_grid_judges_its_interior_points_by_the_chord(
+    n: int, a1: float, a2: float, dip: float, data: st.DataObject
 ) -> None:
-    """Three or four positions: too few for the quadratic, enough for a line (of three
-    positions only the middle one: a short end looks like a long other end)."""
-    x = np.linspace(-1.5, -1.0, n)
-    k = data.draw(st.integers(1, 1) if n == 3 else st.integers(0, n - 1))
-    v = a2 * x + a3
-    upper = v.copy()
+    """Three or four positions: too few for the quadratic; an interior point that falls
+    short of its neighbours' chord is flagged, a Table-1 curvature is not, nor is an end
+    point (it would be judged by an extrapolation) or a more extreme point."""
+    x = -1.5 + 0.25 * np.arange(n)  # the default grid's spacing
+    k = data.draw(st.integers(1, n - 2))
+    v = a1 * x**2 + a2 * x + 0.1
+    for limit in Limit:
+        assert not suspect_points(x, v, limit).any()
+    upper, lower = v.copy(), v.copy()
     upper[k] -= dip
-    assert list(np.flatnonzero(suspect_points(x, upper, Limit.UPPER))) == [k]
-    lower = v.copy()
     lower[k] += dip
+    assert list(np.flatnonzero(suspect_points(x, upper, Limit.UPPER))) == [k]
     assert list(np.flatnonzero(suspect_points(x, lower, Limit.LOWER))) == [k]
-    # a more extreme point is never suspect itself
-    assert not suspect_points(x, lower - 2 * dip * (lower > v), Limit.LOWER)[k]
-    assert not suspect_points(x, upper + 2 * dip * (upper < v), Limit.UPPER)[k]
+    assert not suspect_points(x, lower, Limit.UPPER)[k]  # more extreme as an upper limit
+    ends = v.copy()
+    ends[[0, -1]] -= dip
+    assert not suspect_points(x, ends, Limit.UPPER)[[0, -1]].any()
 
 
-def test_the_chord_of_a_thesis_curvature_flags_nothing() -> None:
-    x = np.array([-1.5, -1.25, -1.0])
-    for a1 in (-0.2, 0.2):
-        v = a1 * x**2 - 0.2 * x + 0.1
-        for limit in Limit:
-            assert not suspect_points(x, v, limit).any()
-    assert not suspect_points(x[:2], np.array([0.5, 0.1]), Limit.UPPER).any()
-    with pytest.raises(InputError, match="degree"):
-        leave_one_out_residuals(x, x, degree=3)
+def test_chord_shortfalls_allow_for_curvature_and_read_any_order() -> None:
+    x = np.array([-1.0, -1.5, -1.25])  # unsorted
+    v = np.array([0.727, 0.666, 0.558])  # an upper limit whose middle fell short
+    short = chord_shortfalls(x, v, Limit.UPPER)
+    assert np.isnan(short[0]) and np.isnan(short[1])
+    chord = (0.666 + 0.727) / 2
+    assert short[2] == pytest.approx(chord - 0.558 - CHORD_CURVATURE_ND * 0.25 * 0.25)
+    assert list(np.flatnonzero(suspect_points(x, v, Limit.UPPER))) == [2]
+    assert not suspect_points(x[:2], v[:2], Limit.UPPER).any()
+    with pytest.raises(InputError, match="same length"):
+        chord_shortfalls(x, v[:2], Limit.UPPER)
 
 
 class _FakeSolution:

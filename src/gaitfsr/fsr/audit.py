@@ -7,8 +7,8 @@ varies smoothly with x_nd (thesis Eq. 3.5 is a quadratic), so a point that sits 
 *less extreme* side of the quadratic through the other points, by more than a tolerance,
 is suspect: a more extreme swing probably exists there. :func:`suspect_points` finds
 them; :func:`gaitfsr.fsr.region.compute_fsr` re-solves them from their neighbours. A grid
-too short for a leave-one-out quadratic (three or four positions) is judged by the
-straight line through the other points instead.
+too short for a leave-one-out quadratic (three or four positions) has its interior points
+judged by the chord of their neighbours instead.
 """
 
 from __future__ import annotations
@@ -27,35 +27,50 @@ BoolArray = npt.NDArray[np.bool_]
 SUSPECT_TOLERANCE_ND = 0.03
 #: Fewest other points the leave-one-out quadratic is fitted to.
 MIN_OTHERS = 4
-#: Fewest other points the straight line of a short grid is fitted to. Over a few grid
-#: steps the limits are nearly straight: Table 1's curvatures (|a1| <= 0.2) bend a chord
-#: over two steps of 0.25 by at most 0.013, under :data:`SUSPECT_TOLERANCE_ND`.
-MIN_OTHERS_LINE = 2
+#: Curvature a short grid's chord test allows for, v_nd per x_nd^2: the thesis's Table 1
+#: fits have |a1| <= 0.152, rounded up. A quadratic with curvature a1 departs from the
+#: chord of x_l, x_r by a1 (x - x_l)(x_r - x).
+CHORD_CURVATURE_ND = 0.2
 
 
-def leave_one_out_residuals(
-    x_nd: npt.ArrayLike, v_nd: npt.ArrayLike, degree: int = 2
-) -> FloatArray:
-    """``v_i`` minus the free polynomial (Eq. 3.5's quadratic by default, or a straight
-    line with ``degree=1``) through all other points, at ``x_i``.
+def leave_one_out_residuals(x_nd: npt.ArrayLike, v_nd: npt.ArrayLike) -> FloatArray:
+    """``v_i`` minus the free Eq. 3.5 quadratic through all other points, at ``x_i``.
 
-    NaN where fewer than :data:`MIN_OTHERS` (quadratic) or :data:`MIN_OTHERS_LINE` (line)
-    other points exist.
+    NaN where fewer than :data:`MIN_OTHERS` other points exist.
     """
-    if degree not in (1, 2):
-        raise InputError(f"degree must be 1 (a line) or 2 (Eq. 3.5), got {degree!r}")
     x = np.asarray(x_nd, dtype=float).ravel()
     v = np.asarray(v_nd, dtype=float).ravel()
     if x.shape != v.shape:
         raise InputError(f"x_nd and v_nd must have the same length, got {x.size} and {v.size}")
     out = np.full(x.size, np.nan)
-    if x.size - 1 < (MIN_OTHERS if degree == 2 else MIN_OTHERS_LINE):
+    if x.size - 1 < MIN_OTHERS:
         return out
-    design = np.column_stack([x**k for k in range(degree, -1, -1)])
+    design = np.column_stack([x**2, x, np.ones_like(x)])
     for i in range(x.size):
         keep = np.arange(x.size) != i
         coef, *_ = np.linalg.lstsq(design[keep], v[keep], rcond=None)
         out[i] = v[i] - float(design[i] @ coef)
+    return out
+
+
+def chord_shortfalls(x_nd: npt.ArrayLike, v_nd: npt.ArrayLike, limit: Limit) -> FloatArray:
+    """How far each interior point falls short of the chord of its two neighbours (by x),
+    on the less extreme side, beyond what a curvature of :data:`CHORD_CURVATURE_ND` allows;
+    NaN at the two ends (an end point would be judged by an extrapolation)."""
+    x = np.asarray(x_nd, dtype=float).ravel()
+    v = np.asarray(v_nd, dtype=float).ravel()
+    if x.shape != v.shape:
+        raise InputError(f"x_nd and v_nd must have the same length, got {x.size} and {v.size}")
+    sign = 1.0 if Limit.parse(limit) is Limit.LOWER else -1.0
+    order = np.argsort(x)
+    xs, vs = x[order], v[order]
+    out_sorted = np.full(x.size, np.nan)
+    for i in range(1, x.size - 1):
+        left, right = xs[i] - xs[i - 1], xs[i + 1] - xs[i]
+        chord = vs[i - 1] + (vs[i + 1] - vs[i - 1]) * left / (left + right)
+        out_sorted[i] = sign * (vs[i] - chord) - CHORD_CURVATURE_ND * left * right
+    out = np.empty_like(out_sorted)
+    out[order] = out_sorted
     return out
 
 
@@ -71,9 +86,9 @@ def suspect_points(
     upper limit (a maximum). Points more extreme than the curve are never suspect: any
     solved swing is a valid one. The worst point is flagged first and left out of the
     curves the others are judged by, then the next (so one far-off point does not bend
-    its neighbours' curves and get them flagged too). Grids of three or four positions use
-    the straight line through the others (of three, only the middle is judged: by the chord
-    of the ends); shorter ones flag nothing.
+    its neighbours' curves and get them flagged too). Grids of three or four positions
+    have their interior points judged by :func:`chord_shortfalls` instead; shorter grids
+    flag nothing.
     """
     if not (np.isfinite(tolerance_nd) and tolerance_nd > 0):
         raise InputError(f"tolerance_nd must be a positive number, got {tolerance_nd!r}")
@@ -82,15 +97,13 @@ def suspect_points(
     sign = 1.0 if Limit.parse(limit) is Limit.LOWER else -1.0
     flags = np.zeros(x.size, dtype=bool)
     active = np.arange(x.size)
-    degree, fewest = (2, MIN_OTHERS) if x.size > MIN_OTHERS else (1, MIN_OTHERS_LINE)
-    while active.size > fewest:
-        residual = leave_one_out_residuals(x[active], v[active], degree)
-        if degree == 1 and active.size == MIN_OTHERS_LINE + 1:
-            # of three points, a short end and a long other end look alike: judge the
-            # middle only (by the chord of the ends)
-            order = np.argsort(x[active])
-            residual[order[[0, -1]]] = np.nan
-        shortfall = np.nan_to_num(sign * residual, nan=0.0)
+    short_grid = x.size <= MIN_OTHERS
+    while active.size > (2 if short_grid else MIN_OTHERS):
+        if short_grid:
+            shortfall = np.nan_to_num(chord_shortfalls(x[active], v[active], limit), nan=0.0)
+        else:
+            residual = leave_one_out_residuals(x[active], v[active])
+            shortfall = np.nan_to_num(sign * residual, nan=0.0)
         worst = int(np.argmax(shortfall))
         if shortfall[worst] <= tolerance_nd:
             break

@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import MIN_OTHERS_LINE, more_extreme, suspect_points
+from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
 from gaitfsr.fsr.fit import LimitFit, fit_limit
 from gaitfsr.fsr.grid import sweep_order
@@ -394,8 +394,6 @@ def _refine_suspects(
             (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
             key=lambda i: points[i].x_nd,
         )
-        if len(mine) < MIN_OTHERS_LINE + 1:
-            return
         xs = [points[i].x_nd for i in mine]
         flags = suspect_points(xs, [float(points[i].v_nd or 0.0) for i in mine], problem.limit)
         improved = False
@@ -534,7 +532,8 @@ def compute_fsr(
     ``refine``: re-solve each point that looks like a poorer local optimum than its
     neighbours (:func:`gaitfsr.fsr.audit.suspect_points`) from each solved neighbour, and
     keep the most extreme swing found (up to :data:`REFINE_ROUNDS` rounds; a smooth region
-    costs nothing extra; grids of three or four positions are judged by a straight line).
+    costs nothing extra; in grids of three or four positions, interior points are judged by
+    the chord of their neighbours).
     ``seed_anchors``: under a perturbation, the first position of each limit is solved
     both from the guesses and from the unperturbed problem's solution there (strict
     contact, same body), keeping the more extreme swing, as a sweep does

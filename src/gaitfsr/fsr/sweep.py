@@ -640,8 +640,7 @@ def _refine_rows(
         for (name, limit), idx in groups.items():
             idx.sort(key=lambda i: rows[i].x_nd)
             ok = [i for i in idx if rows[i].status is PointStatus.SOLVED]
-            if len(ok) < 5:
-                continue
+            # too few points to judge come back unflagged (audit.suspect_points)
             flags = suspect_points([rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok], limit)
             for k in np.flatnonzero(flags):
                 for j in (k - 1, k + 1):
