@@ -32,11 +32,13 @@ Between points the solution is the Hermite-Simpson interpolant: ``xdot`` quadrat
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -139,8 +141,8 @@ class SolverOptions:
     barrier parameter. ``jit`` compiles the NLP's functions to C with the system
     compiler (``jit_flags``), the speed-up the feasibility check pointed to.
     ``single_thread`` asks the linear algebra under IPOPT for one thread (the KKT systems
-    are small; threads only spin on a shared machine): it sets ``OMP_NUM_THREADS`` and
-    ``OPENBLAS_NUM_THREADS`` to 1 before the first solver loads, unless already set.
+    are small; threads only spin on a shared machine, and a process pool already uses
+    every core): :func:`single_thread_blas`, before the first solver is built.
     """
 
     tol: float = 1e-7
@@ -198,6 +200,33 @@ class SolverOptions:
         else:
             opts["mu_init"] = self.cold_mu_init
         return opts
+
+
+#: CasADi's bundled OpenBLAS, which IPOPT's MUMPS calls for its dense kernels.
+_CASADI_OPENBLAS = "libcasadi-tp-openblas.so.0"
+
+
+def single_thread_blas() -> bool:
+    """Ask the BLAS under IPOPT for one thread; True if the library itself was told.
+
+    The environment variables (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, set here
+    unless already set) only reach an OpenBLAS that has not started yet, and CasADi's
+    starts when ``casadi`` is imported, with one thread per core. So the library is also
+    told directly. Without this a process started without the variables ran MUMPS's
+    larger kernels on two threads: other rounding, so other iteration paths and answers
+    than a process started with them (a 3-point region: 193 against 180 iterations at
+    its first point), and oversubscribed cores under a process pool.
+    """
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    if os.environ["OPENBLAS_NUM_THREADS"] != "1":
+        return False  # the user asked for threads
+    try:
+        lib = ctypes.CDLL(str(Path(ca.__file__).parent / _CASADI_OPENBLAS))
+        lib.openblas_set_num_threads(1)
+    except (OSError, AttributeError):
+        return False  # another platform's build: the variables are all there is
+    return True
 
 
 @dataclass(frozen=True, slots=True)
@@ -524,8 +553,7 @@ class HermiteSimpson:
     def _solver(self, warm: bool) -> ca.Function:
         if warm not in self._solvers:
             if self.options.single_thread:
-                for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-                    os.environ.setdefault(var, "1")
+                single_thread_blas()
             opts: dict[str, Any] = {
                 "ipopt": self.options.ipopt_options(warm),
                 "print_time": False,
