@@ -20,6 +20,8 @@ def test_bad_input_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["fsr", "compute", "--perturbation", "file"]) == 2
     assert main(["fsr", "compute", "--out", "result.txt"]) == 2
     assert main(["fsr", "compute", "--toe-reaction", "maybe"]) == 2
+    assert main(["fsr", "compute", "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
 
 
 def test_missing_perturbation_file_exits_2(

@@ -72,6 +72,31 @@ def test_limits_vary_smoothly_with_position(region_default_mesh: FSRResult) -> N
         assert fit is not None and fit.max_abs_residual_nd < 0.02
 
 
+def test_two_processes_give_the_one_process_answers(region: FSRResult) -> None:
+    """workers=2 solves each limit in its own process: the same points, iterations and
+    inputs (the BLAS under IPOPT runs on one thread in every process), every point
+    reported to the progress callback, trajectories returned."""
+    seen: list[tuple[str, float]] = []
+    parallel = compute_fsr(
+        winter(),
+        NO_PERTURBATION,
+        POSITIONS,
+        n_intervals=MESH,
+        workers=2,
+        progress=lambda p: seen.append((p.limit.value, p.x_nd)),
+    )
+
+    def summary(result: FSRResult) -> list[tuple[object, ...]]:
+        return [(p.limit, p.x_nd, p.status, p.v_nd, p.iterations) for p in result.points]
+
+    assert summary(parallel) == summary(region)
+    assert parallel.inputs == region.inputs
+    assert sorted(seen) == sorted((p.limit.value, p.x_nd) for p in region.points)
+    assert all(p.trajectory is not None for p in parallel.points)
+    with pytest.raises(InputError, match="workers"):
+        compute_fsr(winter(), NO_PERTURBATION, POSITIONS, workers=0)
+
+
 def test_open_loop_replay_tracks_the_collocated_lower_limit_swing(region: FSRResult) -> None:
     body = winter()
     dyn, act = body_model(body, NO_PERTURBATION, FSRFormulation())

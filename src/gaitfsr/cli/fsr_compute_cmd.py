@@ -70,6 +70,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
     p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="collocation: processes, one limit each (default: every core, at most 2; "
+        "1 solves both limits in this process; the answers are the same)",
+    )
+    p.add_argument(
         "--toe-reaction",
         default="hard",
         help="hard: compressive stance-toe reaction as a constraint; soft: the thesis's penalty",
@@ -171,6 +178,11 @@ def run(args: argparse.Namespace) -> int:
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
+    from gaitfsr.fsr.executors import default_workers
+
+    workers = max(1, min(default_workers(), len(limits))) if args.workers is None else args.workers
+    if workers < 1:
+        raise InputError(f"--workers must be >= 1, got {workers}")
     if args.out is not None and Path(args.out).suffix.lower() not in (".json", ".npz"):
         raise InputError(f"--out {args.out!r}: give a .json or .npz file name")
 
@@ -206,6 +218,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=tick,
                 refine=not args.no_refine,
                 seed_anchors=not args.no_seed_anchors,
+                workers=workers,
             )
     if args.out is not None:
         out = Path(args.out)

@@ -172,6 +172,13 @@ def default_workers() -> int:
     return max(1, int(counter() or 1))
 
 
+def process_context() -> Any:
+    """How worker processes start: ``forkserver`` where available (a fork of a process
+    that has loaded CasADi and started threads is not safe), else the platform's default."""
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else None
+    return multiprocessing.get_context(method)
+
+
 class ProcessPoolTaskExecutor(_ContextMixin):
     """A local pool of worker processes (``forkserver`` start: safe with CasADi and threads).
 
@@ -188,8 +195,7 @@ class ProcessPoolTaskExecutor(_ContextMixin):
             raise InputError(f"--workers must be >= 1, got {workers!r}")
         self.workers = n
         self.max_pool_restarts = max_pool_restarts
-        method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else None
-        self._context = multiprocessing.get_context(method)
+        self._context = process_context()
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:

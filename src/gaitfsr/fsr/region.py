@@ -521,6 +521,7 @@ def compute_fsr(
     progress: ProgressCallback | None = None,
     refine: bool = True,
     seed_anchors: bool = True,
+    workers: int = 1,
 ) -> FSRResult:
     """Solve both FSR limits at every position and fit Eq. 3.5 (thesis §3.3.1).
 
@@ -538,6 +539,9 @@ def compute_fsr(
     both from the guesses and from the unperturbed problem's solution there (strict
     contact, same body), keeping the more extreme swing, as a sweep does
     (:func:`solve_boundary_point_seeded`; not with a custom ``model``).
+    ``workers``: with 2, the two limits are solved in two processes at once (their chains
+    are independent; the answers are the same as in one process). A custom ``model``
+    always runs in this process.
     """
     form = formulation or FSRFormulation()
     xs = [float(v) for v in np.atleast_1d(np.asarray(positions, dtype=float))]
@@ -548,12 +552,66 @@ def compute_fsr(
     lims = [Limit.parse(v) for v in limits]
     if not lims:
         raise InputError("limits must name at least one of 'lower', 'upper'")
-    dyn, act = model if model is not None else body_model(body, perturbation, form)
     options = solver or SolverOptions()
     # a perturbed problem's first points also start from the unperturbed solution
     seeding = seed_anchors and model is None and perturbation.kind is not PerturbationKind.NONE
-    points: list[FSRPoint] = []
+    if not (isinstance(workers, int) and workers >= 1):
+        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    job = _LimitJob(body, perturbation, form, tuple(xs), n_intervals, options, seeding, refine)
+    built = model if model is not None else body_model(body, perturbation, form)
+    if workers > 1 and len(lims) > 1 and model is None:
+        points = _limits_in_processes(job, lims, min(workers, len(lims)), progress)
+    else:
+        points = [p for limit in lims for p in job.solve(limit, built, progress)]
+    fits: dict[Limit, LimitFit | None] = {}
+    partial = FSRResult(tuple(points), {}, {})
     for limit in lims:
+        x, v = partial.solved(limit)
+        through = limit is Limit.UPPER
+        fits[limit] = fit_limit(x, v, through_origin=through) if x.size >= 3 else None
+    inputs = {
+        "body": body.to_dict(),
+        "normalization": body.normalization().to_dict(),
+        "perturbation": perturbation.to_dict(),
+        "positions_nd": xs,
+        "limits": [v.value for v in lims],
+        "formulation": form.to_dict(),
+        "n_intervals": n_intervals,
+        "refine": refine,
+        "seed_anchors": seeding,
+        "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
+        "actuators": built[1].source,
+        "toe_reaction": form.toe_reaction.value,
+        "n_joints": N_JOINTS,
+    }
+    return FSRResult(tuple(points), fits, inputs)
+
+
+@dataclass(frozen=True, slots=True)
+class _LimitJob:
+    """Everything one limit's chain of points depends on, besides the limit itself
+    (picklable, so that a worker process can solve it)."""
+
+    body: BodyParameters
+    perturbation: Perturbation
+    form: FSRFormulation
+    xs: tuple[float, ...]
+    n_intervals: int
+    options: SolverOptions
+    seeding: bool
+    refine: bool
+
+    def solve(
+        self,
+        limit: Limit,
+        model: tuple[SwingDynamics, JointActuators] | None = None,
+        progress: ProgressCallback | None = None,
+    ) -> list[FSRPoint]:
+        """One limit's points in sweep order: the chain, its seeded anchor, refinement."""
+        body, perturbation, form, xs = self.body, self.perturbation, self.form, list(self.xs)
+        n_intervals, options, seeding = self.n_intervals, self.options, self.seeding
+        dyn, act = model if model is not None else body_model(body, perturbation, form)
+        points: list[FSRPoint] = []
         problem = FSRProblem(body, perturbation, limit, dyn, act, form)
         reason = _gravity_reason(problem)
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
@@ -594,30 +652,45 @@ def compute_fsr(
             points.append(point)
             if progress is not None:
                 progress(point)
-        if refine:
+        if self.refine:
             _refine_suspects(nlp, problem, points, solved)
-    fits: dict[Limit, LimitFit | None] = {}
-    partial = FSRResult(tuple(points), {}, {})
-    for limit in lims:
-        x, v = partial.solved(limit)
-        through = limit is Limit.UPPER
-        fits[limit] = fit_limit(x, v, through_origin=through) if x.size >= 3 else None
-    inputs = {
-        "body": body.to_dict(),
-        "normalization": body.normalization().to_dict(),
-        "perturbation": perturbation.to_dict(),
-        "positions_nd": xs,
-        "limits": [v.value for v in lims],
-        "formulation": form.to_dict(),
-        "n_intervals": n_intervals,
-        "refine": refine,
-        "seed_anchors": seeding,
-        "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
-        "actuators": act.source,
-        "toe_reaction": form.toe_reaction.value,
-        "n_joints": N_JOINTS,
-    }
-    return FSRResult(tuple(points), fits, inputs)
+        return points
+
+
+def _solve_limit_in_worker(job: _LimitJob, limit: Limit, queue: Any) -> list[FSRPoint]:
+    """A worker process's share of :func:`compute_fsr`: one limit, each finished point
+    reported on ``queue`` (without its trajectory) for the caller's progress bar."""
+
+    def report(point: FSRPoint) -> None:
+        queue.put(replace(point, trajectory=None))
+
+    return job.solve(limit, progress=report)
+
+
+def _limits_in_processes(
+    job: _LimitJob, lims: list[Limit], workers: int, progress: ProgressCallback | None
+) -> list[FSRPoint]:
+    """Each limit's chain in its own worker process; points in the order of ``lims``."""
+    import concurrent.futures as cf
+    import queue as queue_module
+
+    from gaitfsr.fsr.executors import process_context
+
+    context = process_context()
+    with context.Manager() as manager, cf.ProcessPoolExecutor(workers, context) as pool:
+        done_points = manager.Queue()
+        futures = [pool.submit(_solve_limit_in_worker, job, limit, done_points) for limit in lims]
+        pending = set(futures)
+        while pending:
+            _, pending = cf.wait(pending, timeout=0.2)
+            while True:
+                try:
+                    point = done_points.get_nowait()
+                except queue_module.Empty:
+                    break
+                if progress is not None:
+                    progress(point)
+        return [p for future in futures for p in future.result()]
 
 
 #: What a perturbed region's first point says about its two starts (``points.csv`` too).
