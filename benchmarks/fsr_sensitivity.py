@@ -40,6 +40,8 @@ VARIANTS: tuple[tuple[str, FSRFormulation, float], ...] = (
         ),
         1.0,
     ),
+    ("term 12 accelerations: weight 0", BASE.with_(acceleration_weight=0.0), 1.0),
+    ("term 12 accelerations: weight 1e-4", BASE.with_(acceleration_weight=1e-4), 1.0),
     ("strength x0.7", BASE, 0.7),
     ("strength x1.5", BASE, 1.5),
 )

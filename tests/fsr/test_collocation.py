@@ -15,6 +15,7 @@ import pytest
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.collocation import (
+    MAX_ITER_STATUS,
     HermiteSimpson,
     InitialGuess,
     OptimalControlProblem,
@@ -245,3 +246,23 @@ def test_warm_starts_take_no_second_order_corrections_cold_starts_keep_ipopts() 
     assert options.ipopt_options(warm=True)["max_soc"] == 0
     assert "max_soc" not in options.ipopt_options(warm=False)
     assert SolverOptions(warm_start_max_soc=4).ipopt_options(warm=True)["max_soc"] == 4
+
+
+def test_a_solve_stops_at_the_iteration_limit_it_is_given() -> None:
+    """``max_iter`` per solve (the warm-start budget of region._solve_point): honoured,
+    reported as IPOPT's own status, and the solver's default left as it was."""
+    nlp = HermiteSimpson(extreme_velocity_problem("pendulum"), 20)
+    guess = flat_guess(-0.5, 1.0, 0.5)
+    short = nlp.solve([-0.5], guess, max_iter=2)
+    assert short.iterations == 2
+    assert not short.success and short.status == MAX_ITER_STATUS
+    full = nlp.solve([-0.5], guess)
+    assert full.success and full.iterations > 2
+    resumed = nlp.solve([-0.5], short)  # from where the short solve stopped
+    assert resumed.success
+    assert resumed.x[0, 1] == pytest.approx(full.x[0, 1], abs=1e-6)
+    with pytest.raises(InputError, match="max_iter"):
+        nlp.solve([-0.5], guess, max_iter=0)
+    for bad in ({"max_iter": 0}, {"warm_start_max_iter": 0}, {"warm_start_max_iter": 2.5}):
+        with pytest.raises(InputError, match="must be an integer"):
+            SolverOptions(**bad)  # type: ignore[arg-type]

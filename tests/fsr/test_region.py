@@ -25,6 +25,7 @@ from gaitfsr.fsr.region import (
     solve_boundary_point,
 )
 from gaitfsr.model.anthropometry import winter
+from gaitfsr.model.indices import Segment
 from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation, vertical
 
 MESH = 10
@@ -105,14 +106,13 @@ def test_open_loop_replay_tracks_the_collocated_lower_limit_swing(region: FSRRes
     problem = FSRProblem(body, NO_PERTURBATION, Limit.LOWER, dyn, act)
     report = replay_open_loop(problem, point.trajectory)
     # an unstable swing replayed without feedback (stance heel on a stiff spring): on
-    # this coarse mesh (N = 10) the stance foot stays within 0.01 rad, legs and trunk
-    # within 0.15 rad, the final COM velocity within 0.005 v_nd; the light swing foot
-    # drifts more. (The upper-limit swing, balanced on the stance toe, diverges open
-    # loop on this mesh: docs/fsr.md.)
+    # this coarse mesh (N = 10) every segment, the light swing foot included, stays within
+    # 0.06 rad (measured: 0.047 at most), the final COM velocity within 0.005 v_nd. (Before
+    # term 12 penalized segment accelerations the swing foot drifted ~1 rad. The
+    # upper-limit swing, balanced on the stance toe, diverges open loop: docs/fsr.md.)
     seg = report.error_by_segment_rad
     assert report.n_steps == 2 * MESH + 1, report
-    assert seg[0] < 0.01, report  # stance foot
-    assert max(seg[1:6]) < 0.15, report  # shanks, thighs, HAT
+    assert max(seg) < 0.06, report
     assert report.final_v_nd_error < 0.005, report
 
 
@@ -242,3 +242,26 @@ def test_perturbed_region_keeps_the_more_extreme_of_seeded_and_guessed_first_poi
     assert a.iterations > b.iterations  # solved from both starts
     # an unperturbed region has nothing to seed from
     assert not upper_at_anchor(NO_PERTURBATION).inputs["seed_anchors"]
+
+
+def test_term_12_accelerations_smooth_the_swing_at_a_small_cost_in_v(region: FSRResult) -> None:
+    """Term 12 (segment angles change smoothly): without the acceleration weight the swing
+    foot whips (its rms angular acceleration several times the weighted swing's); with it
+    the limit moves by the size of the term's own share of the objective (< 0.01 v_nd)."""
+    body = winter()
+    rough_form = FSRFormulation(acceleration_weight=0.0)
+    dyn, act = body_model(body, NO_PERTURBATION, rough_form)
+    problem = FSRProblem(body, NO_PERTURBATION, Limit.LOWER, dyn, act, rough_form)
+    smooth = next(p for p in region.points if p.limit is Limit.LOWER and p.x_nd == X_ND)
+    rough = solve_boundary_point(problem, X_ND, n_intervals=MESH, start=smooth.trajectory)
+    assert rough.status is PointStatus.SOLVED and rough.trajectory is not None
+    assert smooth.trajectory is not None and smooth.v_nd is not None and rough.v_nd is not None
+
+    def rms_swing_foot_accel(point_trajectory: object) -> float:
+        z = np.asarray(point_trajectory.z)  # type: ignore[attr-defined]
+        return float(np.sqrt(np.mean(z[:, int(Segment.LEFT_FOOT)] ** 2)))
+
+    assert rms_swing_foot_accel(rough.trajectory) > 2 * rms_swing_foot_accel(smooth.trajectory)
+    # as low or lower, up to the other regularization terms (~1e-3) it may trade against
+    assert rough.v_nd <= smooth.v_nd + 2e-3
+    assert smooth.v_nd - rough.v_nd < 0.01

@@ -51,6 +51,8 @@ FloatArray = npt.NDArray[np.float64]
 
 #: IPOPT return statuses that count as a solution (the second after max_iter stalls).
 SOLVED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: IPOPT's status when a solve stopped at its iteration limit.
+MAX_ITER_STATUS = "Maximum_Iterations_Exceeded"
 #: IPOPT return statuses that mean the constraints cannot be met (locally).
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
 
@@ -162,6 +164,11 @@ class SolverOptions:
     #: swinging between 1e-4 and 1e-1 for 1,500 iterations); without them three regions
     #: took 25-40 % fewer iterations to limits as extreme (docs/fsr.md).
     warm_start_max_soc: int = 0
+    #: Iteration budget of a start from a neighbour's solution before the other starts
+    #: are tried (:func:`gaitfsr.fsr.region.solve_boundary_point`); a start stopped there
+    #: is resumed with the rest of ``max_iter`` if no other start solves. Warm starts
+    #: that converge take 25-370 iterations; the rest cycle to ``max_iter`` (docs/fsr.md).
+    warm_start_max_iter: int = 500
     cold_mu_init: float = 0.1
     mu_strategy: str = "monotone"
     single_thread: bool = True
@@ -170,13 +177,19 @@ class SolverOptions:
     jit_flags: str = "-O1"
     print_level: int = 0
 
-    def ipopt_options(self, warm: bool) -> dict[str, Any]:
+    def __post_init__(self) -> None:
+        for name in ("max_iter", "warm_start_max_iter"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise InputError(f"SolverOptions.{name} must be an integer >= 1, got {value!r}")
+
+    def ipopt_options(self, warm: bool, max_iter: int | None = None) -> dict[str, Any]:
         opts: dict[str, Any] = {
             "tol": self.tol,
             "constr_viol_tol": self.constr_viol_tol,
             "acceptable_tol": self.acceptable_tol,
             "acceptable_iter": self.acceptable_iter,
-            "max_iter": self.max_iter,
+            "max_iter": self.max_iter if max_iter is None else max_iter,
             "linear_solver": self.linear_solver,
             "print_level": self.print_level,
             "sb": "yes",
@@ -449,7 +462,8 @@ class HermiteSimpson:
         self._nlp = {"x": self._w, "p": p, "f": f, "g": g}
         self._g_fun = ca.Function("g", [self._w, p], [g])
         self._lbw, self._ubw = self._variable_bounds()
-        self._solvers: dict[bool, ca.Function] = {}
+        #: one IPOPT instance per (warm start?, iteration limit): options are fixed at build
+        self._solvers: dict[tuple[bool, int], ca.Function] = {}
 
     # -- layout helpers -------------------------------------------------------------
     def _variable_bounds(self) -> tuple[FloatArray, FloatArray]:
@@ -550,12 +564,13 @@ class HermiteSimpson:
         return self.pack(x, z, u, guess.duration_s)
 
     # -- solving --------------------------------------------------------------------
-    def _solver(self, warm: bool) -> ca.Function:
-        if warm not in self._solvers:
+    def _solver(self, warm: bool, max_iter: int) -> ca.Function:
+        key = (warm, max_iter)
+        if key not in self._solvers:
             if self.options.single_thread:
                 single_thread_blas()
             opts: dict[str, Any] = {
-                "ipopt": self.options.ipopt_options(warm),
+                "ipopt": self.options.ipopt_options(warm, max_iter),
                 "print_time": False,
                 "expand": self.options.expand,
             }
@@ -568,22 +583,28 @@ class HermiteSimpson:
                     }
                 )
             if self._solvers:
-                # the other start's solver has the same NLP: reuse its derivative functions
-                # (building the exact Hessian is most of the ~1.5 s an nlpsol takes)
+                # the other solvers have the same NLP: reuse their derivative functions
+                # (building the exact Hessian is most of the ~1 s an nlpsol takes)
                 opts["cache"] = next(iter(self._solvers.values())).cache()
-            self._solvers[warm] = ca.nlpsol("fsr_nlp", "ipopt", self._nlp, opts)
-        return self._solvers[warm]
+            self._solvers[key] = ca.nlpsol("fsr_nlp", "ipopt", self._nlp, opts)
+        return self._solvers[key]
 
     def solve(
         self,
         p: npt.ArrayLike,
         start: InitialGuess | CollocationSolution,
+        max_iter: int | None = None,
     ) -> CollocationSolution:
         """Solve for parameters ``p`` from a guess, or warm-started from a solution.
 
         A :class:`CollocationSolution` of the same NLP layout (mesh and constraints) gives
         a primal-dual warm start; otherwise (or a plain guess) only its trajectory is used.
+        ``max_iter`` overrides :attr:`SolverOptions.max_iter` for this solve.
         """
+        if max_iter is None:
+            max_iter = self.options.max_iter
+        elif not isinstance(max_iter, int) or max_iter < 1:
+            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
         pv = _vec(p, self.ocp.n_p, 0.0, "p")
         warm = (
             isinstance(start, CollocationSolution)
@@ -608,7 +629,7 @@ class HermiteSimpson:
         else:
             args["x0"] = self.guess_vector(start)
         args["x0"] = np.clip(args["x0"], self._lbw, self._ubw)
-        solver = self._solver(warm)
+        solver = self._solver(warm, max_iter)
         t0, c0 = time.perf_counter(), time.process_time()
         out = solver(**args)
         elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0

@@ -6,8 +6,9 @@ glossary) from which a complete, balanced swing of the left foot exists. The the
 penalty terms become what they mean, hard constraints (term numbers of Eq. 3.3/3.4):
 
 - objective: ``+v_nd(0)`` (lower, term 1 of Eq. 3.3) or ``-v_nd(0)`` (upper, term 1 of
-  Eq. 3.4), plus effort ``w_8 * mean(a^2)`` (term 8) and smoothness ``w_12 * mean(adot^2)``
-  (term 12; the rate of activation, hence of torque);
+  Eq. 3.4), plus effort ``w_8 * mean(a^2)`` (term 8) and smoothness (term 12: segment
+  angles that change smoothly): ``w_12 * mean(adot^2)`` (the rate of activation, hence of
+  torque) and ``w_acc * mean((qdd * bh / g)^2)`` (the segments' angular accelerations);
 - initial state (the left toe-off): COM at ``x_nd``; left toe on the ground, left heel
   above it; joint angles within ``initial_posture`` (a box around a measured toe-off
   posture); velocities and activations free;
@@ -185,6 +186,12 @@ class FSRFormulation:
     #: Terms 8 and 12: weights of mean(a^2) and mean((adot / 10 s^-1)^2), v_nd units.
     effort_weight: float = 1e-3
     smoothness_weight: float = 1e-4
+    #: Term 12 ("each segment's angle changes smoothly and does not illustrate rapid
+    #: movements", thesis §3.3.1): weight of mean((qdd * bh / g)^2), the segments' angular
+    #: accelerations normalized by g / body height, v_nd units. Without it the optimal
+    #: swings whip the swing foot at ~400 rad/s^2 rms, and IPOPT's warm starts crawl along
+    #: that weakly determined motion (docs/fsr.md, "Term 12").
+    acceleration_weight: float = 3e-5
     #: Weight of mean((F_heel / (m g))^2), the rigid heel's load (regularization).
     heel_force_weight: float = 1e-3
     #: Stance heel rise allowed at toe-off, rad: the stance foot is flat from ~8 % to
@@ -213,6 +220,7 @@ class FSRFormulation:
             require_finite_positive("friction_coefficient", self.friction_coefficient)
         require_in_range("effort_weight", self.effort_weight, 0.0, 1.0)
         require_in_range("smoothness_weight", self.smoothness_weight, 0.0, 1.0)
+        require_in_range("acceleration_weight", self.acceleration_weight, 0.0, 1.0)
         require_in_range("heel_force_weight", self.heel_force_weight, 0.0, 1.0)
         require_in_range(
             "initial_stance_heel_rise_max_rad", self.initial_stance_heel_rise_max_rad, 0.0, 1.0
@@ -243,6 +251,7 @@ class FSRFormulation:
             "heel_force_weight": self.heel_force_weight,
             "initial_stance_heel_rise_max_rad": self.initial_stance_heel_rise_max_rad,
             "smoothness_weight": self.smoothness_weight,
+            "acceleration_weight": self.acceleration_weight,
             "initial_posture": {
                 "joint_angles_rad": list(self.initial_posture.joint_angles_rad),
                 "tolerance_rad": self.initial_posture.tolerance_rad,
@@ -403,6 +412,8 @@ class FSRProblem:
 
         ell = form.effort_weight * ca.sumsqr(s["a"]) / NJ
         ell = ell + form.smoothness_weight * ca.sumsqr(s["ad"] / 10.0) / NJ
+        accel_scale = G / self.body.height_m  # rad/s^2: angular acceleration's unit, g / bh
+        ell = ell + form.acceleration_weight * ca.sumsqr(s["qdd"] / accel_scale) / NQ
         if self.uses_heel_force:
             ell = ell + form.heel_force_weight * u[NJ] ** 2
         if self.uses_tension_slack:

@@ -26,7 +26,12 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.audit import more_extreme, suspect_points
-from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
+from gaitfsr.fsr.collocation import (
+    MAX_ITER_STATUS,
+    CollocationSolution,
+    HermiteSimpson,
+    SolverOptions,
+)
 from gaitfsr.fsr.fit import LimitFit, fit_limit
 from gaitfsr.fsr.grid import sweep_order
 from gaitfsr.fsr.problem import (
@@ -319,50 +324,78 @@ def _solve_point(
     neighbour: CollocationSolution | None,
     guesses: bool = True,
 ) -> tuple[FSRPoint, CollocationSolution | None]:
-    starts: list[Any] = []
+    """One point from its starts in turn: the neighbour's solution (within
+    ``warm_start_max_iter``), then the heuristic guesses; the first that solves stands.
+
+    A neighbour's start that used up its budget is resumed, from where it stopped, with
+    the rest of ``max_iter`` when no other start solves: so the budget only reorders the
+    starts, and a point the neighbour's start would have solved is not lost.
+    """
+    budget = nlp.options.max_iter
+    cap = min(nlp.options.warm_start_max_iter, budget)
+    starts: list[tuple[Any, int]] = []
     if neighbour is not None:
-        starts.append(neighbour)
+        starts.append((neighbour, cap))
     if guesses or not starts:
         lo, hi = problem.formulation.duration_bounds_s
         for frac in (0.5, 0.2, 0.8):
-            starts.append(problem.guess(x_nd, lo + frac * (hi - lo)))
+            starts.append((problem.guess(x_nd, lo + frac * (hi - lo)), budget))
     total = 0.0
     cpu = 0.0
     iters = 0
-    last: CollocationSolution | None = None
-    for start in starts:
-        sol = nlp.solve([x_nd], start)
+    stalled: CollocationSolution | None = None
+    note = ""
+
+    def attempt(start: Any, max_iter: int) -> CollocationSolution:
+        nonlocal total, cpu, iters
+        sol = nlp.solve([x_nd], start, max_iter=max_iter)
         total += sol.solve_time_s
         cpu += sol.solve_cpu_s
         iters += sol.iterations
-        last = sol
+        return sol
+
+    solution: CollocationSolution | None = None
+    verdict: CollocationSolution | None = None  # whose status a failed point reports
+    for start, max_iter in starts:
+        sol = attempt(start, max_iter)
+        verdict = sol
         if sol.success:
-            report = nlp.constraint_report(sol)
-            v_nd = _initial_v_nd(problem, sol)
-            return (
-                FSRPoint(
-                    x_nd=x_nd,
-                    limit=problem.limit,
-                    status=PointStatus.SOLVED,
-                    message=sol.status,
-                    v_nd=v_nd,
-                    solve_time_s=total,
-                    iterations=iters,
-                    duration_s=sol.duration_s,
-                    max_defect=report.state_defect,
-                    trajectory=sol,
-                    cpu_time_s=cpu,
-                ),
-                sol,
-            )
-    assert last is not None
-    status = PointStatus.INFEASIBLE if last.infeasible else PointStatus.FAILED
+            solution = sol
+            break
+        if max_iter < budget and sol.status == MAX_ITER_STATUS:
+            stalled = sol
+    if solution is None and stalled is not None:
+        sol = attempt(stalled, budget - cap)
+        if sol.success:
+            solution = sol
+            note = f" (the neighbour's start, resumed after {cap} iterations)"
+    if solution is not None:
+        report = nlp.constraint_report(solution)
+        return (
+            FSRPoint(
+                x_nd=x_nd,
+                limit=problem.limit,
+                status=PointStatus.SOLVED,
+                message=solution.status + note,
+                v_nd=_initial_v_nd(problem, solution),
+                solve_time_s=total,
+                iterations=iters,
+                duration_s=solution.duration_s,
+                max_defect=report.state_defect,
+                trajectory=solution,
+                cpu_time_s=cpu,
+            ),
+            solution,
+        )
+    assert verdict is not None
+    status = PointStatus.INFEASIBLE if verdict.infeasible else PointStatus.FAILED
+    n_starts = len(starts) + (stalled is not None)
     return (
         FSRPoint(
             x_nd=x_nd,
             limit=problem.limit,
             status=status,
-            message=f"IPOPT: {last.status} (after {len(starts)} starts)",
+            message=f"IPOPT: {verdict.status} (after {n_starts} starts)",
             solve_time_s=total,
             iterations=iters,
             cpu_time_s=cpu,
