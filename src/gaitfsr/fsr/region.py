@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -593,7 +594,7 @@ def compute_fsr(
     job = _LimitJob(body, perturbation, form, tuple(xs), n_intervals, options, seeding, refine)
     built = model if model is not None else body_model(body, perturbation, form)
     if workers > 1 and len(lims) > 1 and model is None:
-        points = _limits_in_processes(job, lims, min(workers, len(lims)), progress)
+        points = _limits_in_processes(job, lims, progress)
     else:
         points = [p for limit in lims for p in job.solve(limit, built, progress)]
     fits: dict[Limit, LimitFit | None] = {}
@@ -701,29 +702,71 @@ def _solve_limit_in_worker(job: _LimitJob, limit: Limit, queue: Any) -> list[FSR
 
 
 def _limits_in_processes(
-    job: _LimitJob, lims: list[Limit], workers: int, progress: ProgressCallback | None
+    job: _LimitJob, lims: list[Limit], progress: ProgressCallback | None
 ) -> list[FSRPoint]:
-    """Each limit's chain in its own worker process; points in the order of ``lims``."""
+    """Each limit's chain in its own worker process; points in the order of ``lims``.
+
+    One single-worker pool per limit, so that a worker that dies (a native crash, the
+    out-of-memory killer) costs only its own unfinished points: those it had reported
+    stand (without their trajectories), the rest come back ``failed`` with the reason,
+    and the other limit's points are kept."""
     import concurrent.futures as cf
+    import contextlib
     import queue as queue_module
+    from concurrent.futures.process import BrokenProcessPool
 
     from gaitfsr.fsr.executors import process_context
 
     context = process_context()
-    with context.Manager() as manager, cf.ProcessPoolExecutor(workers, context) as pool:
-        done_points = manager.Queue()
-        futures = [pool.submit(_solve_limit_in_worker, job, limit, done_points) for limit in lims]
+    reported: dict[Limit, list[FSRPoint]] = {limit: [] for limit in lims}
+    with contextlib.ExitStack() as stack:
+        done_points = stack.enter_context(context.Manager()).Queue()
+        pools = [stack.enter_context(cf.ProcessPoolExecutor(1, context)) for _ in lims]
+        futures = [
+            pool.submit(_solve_limit_in_worker, job, limit, done_points)
+            for pool, limit in zip(pools, lims, strict=True)
+        ]
         pending = set(futures)
-        while pending:
-            _, pending = cf.wait(pending, timeout=0.2)
+
+        def drain() -> None:
             while True:
                 try:
                     point = done_points.get_nowait()
                 except queue_module.Empty:
-                    break
+                    return
+                reported[point.limit].append(point)
                 if progress is not None:
                     progress(point)
-        return [p for future in futures for p in future.result()]
+
+        while pending:
+            _, pending = cf.wait(pending, timeout=0.2)
+            drain()
+        drain()
+        out: list[FSRPoint] = []
+        for limit, future in zip(lims, futures, strict=True):
+            try:
+                out += future.result()
+            except BrokenProcessPool as exc:
+                out += _points_of_a_dead_worker(job, limit, reported[limit], exc)
+        return out
+
+
+def _points_of_a_dead_worker(
+    job: _LimitJob, limit: Limit, finished: list[FSRPoint], exc: BaseException
+) -> list[FSRPoint]:
+    """A limit whose worker process died: its reported points, the others ``failed``."""
+    done = {p.x_nd for p in finished}
+    reason = (
+        f"the worker process solving the {limit.value} limit died ({exc}); the points it "
+        "had finished are kept. Rerun with workers=1 (--workers 1) to see the error"
+    )
+    warnings.warn(reason, RuntimeWarning, stacklevel=3)
+    lost = [
+        FSRPoint(float(x), limit, PointStatus.FAILED, reason)
+        for x in (job.xs[i] for i in sweep_order(job.xs))
+        if x not in done
+    ]
+    return finished + lost
 
 
 #: What a perturbed region's first point says about its two starts (``points.csv`` too).
