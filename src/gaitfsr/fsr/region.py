@@ -738,10 +738,9 @@ def _limits_in_processes(
                 if progress is not None:
                     progress(point)
 
-        while pending:
+        while pending:  # the last pass drains what a finished worker put before returning
             _, pending = cf.wait(pending, timeout=0.2)
             drain()
-        drain()
         out: list[FSRPoint] = []
         for limit, future in zip(lims, futures, strict=True):
             try:
