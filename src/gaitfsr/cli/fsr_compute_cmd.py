@@ -28,6 +28,19 @@ from gaitfsr.model.perturbation import (
 
 PERTURBATION_CHOICES = ("none", "vertical", "rotation", "combined", "file")
 
+EXAMPLES = """examples:
+  gaitfsr fsr compute --perturbation rotation --frequency-hz 1 --amplitude-deg 5 \\
+      --height 1.7 --mass 65 --out fsr.json
+  gaitfsr fsr compute --formulation lab.toml --positions=-2:-1:5 --json
+
+lab.toml (any FSRFormulation field; docs/fsr.md lists them with their sources):
+  friction_coefficient = 0.8
+  [initial_posture]   # your measured toe-off: right ankle, knee, hip, left hip, knee, ankle
+  joint_angles_deg = [-2.0, 12.0, 20.0, -8.0, 38.0, -12.0]
+  tolerance_deg = 10.0
+  source = "lab S07, mean of 12 toe-offs"
+"""
+
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
@@ -37,6 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
             "Solve the lower (backward) and upper (forward) FSR limit at each position "
             "x_nd (foot lengths from the stance toe) and fit Eq. 3.5 to each limit."
         ),
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--perturbation", default="none", help="|".join(PERTURBATION_CHOICES))
     p.add_argument("--frequency-hz", type=float, default=None, help="sinusoid frequency, Hz")
@@ -78,8 +93,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--toe-reaction",
-        default="hard",
-        help="hard: compressive stance-toe reaction as a constraint; soft: the thesis's penalty",
+        default=None,
+        help="hard (default): compressive stance-toe reaction as a constraint; soft: the "
+        "thesis's penalty (overrides the --formulation file's)",
+    )
+    p.add_argument(
+        "--formulation",
+        default=None,
+        metavar="FILE",
+        help="modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
+        "toe-off posture; or a result JSON to repeat its choices): docs/fsr.md",
     )
     p.add_argument(
         "--solver",
@@ -171,10 +194,16 @@ def run(args: argparse.Namespace) -> int:
     perturbation = perturbation_from_args(args)
     positions = parse_range(args.positions)
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]
-    reaction = str(args.toe_reaction).strip().lower()
-    if reaction not in ("hard", "soft"):
-        raise InputError(f"--toe-reaction must be hard or soft, got {args.toe_reaction!r}")
-    formulation = FSRFormulation(toe_reaction=ReactionConstraint(reaction))
+    formulation = FSRFormulation()
+    if args.formulation is not None:
+        from gaitfsr.fsr.formulation_file import load_formulation
+
+        formulation = load_formulation(args.formulation)
+    if args.toe_reaction is not None:
+        reaction = str(args.toe_reaction).strip().lower()
+        if reaction not in ("hard", "soft"):
+            raise InputError(f"--toe-reaction must be hard or soft, got {args.toe_reaction!r}")
+        formulation = formulation.with_(toe_reaction=ReactionConstraint(reaction))
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")

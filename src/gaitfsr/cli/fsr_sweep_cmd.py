@@ -35,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "sweep",
         help="FSRs over many conditions (thesis Tables 1-2), resumable, local or Dask",
         description=__doc__,
+        epilog="example: gaitfsr fsr sweep --conditions thesis --out sweep --workers 2",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(

@@ -222,6 +222,9 @@ class FSRFormulation:
         require_in_range("smoothness_weight", self.smoothness_weight, 0.0, 1.0)
         require_in_range("acceleration_weight", self.acceleration_weight, 0.0, 1.0)
         require_in_range("heel_force_weight", self.heel_force_weight, 0.0, 1.0)
+        require_in_range("soft_reaction_weight", self.soft_reaction_weight, 0.0, 1e6)
+        require_finite_positive("heel_complementarity_m", self.heel_complementarity_m, "m")
+        require_in_range("min_heel_ahead_of_toe_m", self.min_heel_ahead_of_toe_m, -0.5, 1.0, "m")
         require_in_range(
             "initial_stance_heel_rise_max_rad", self.initial_stance_heel_rise_max_rad, 0.0, 1.0
         )
