@@ -6,10 +6,8 @@ the Eq. 3.5 fits; ``--write`` replaces them in ``docs/fsr.md`` between its ``pub
 markers.
 
 The published columns are the papers' values at the grid's positions, in this package's
-coordinates: Yang, Passariello & Pai (2008, J Biomech 41:1818, Table 2: 7-link model,
-non-slip, backward boundary) measure x from the heel, so x_Yang = x_nd + 1; Pai & Patton
-(1997, J Biomech 30:347, 2-link standing, abstract) normalize velocity by body height
-(s^-1), converted here by sqrt(h / g) = 0.428 s.
+coordinates, as packaged in ``gaitfsr/data/published_limits.csv`` (sources and
+conversions there; :func:`gaitfsr.fsr.tables.published_limits`).
 """
 
 from __future__ import annotations
@@ -20,17 +18,21 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitfsr.fsr.tables import table2
+from gaitfsr.fsr.tables import published_limits, table2
 from gaitfsr.model.perturbation import PerturbationKind
 
 RESULT = Path(__file__).resolve().parent / "out" / "fsr_unperturbed.json"
 DOC = Path(__file__).resolve().parents[1] / "docs" / "fsr.md"
 BEGIN, END = "<!-- published:begin -->", "<!-- published:end -->"
 
-#: Yang et al. 2008, backward (lower) boundary, at x_nd (= x_Yang - 1).
-YANG_2008_LOWER = {-2.25: 0.289, -2.0: 0.259, -1.75: 0.213, -1.5: 0.150, -1.25: 0.075, -1.0: -0.001}
-#: Pai & Patton 1997, forward (upper) boundary, at x_nd.
-PAI_PATTON_1997_UPPER = {-1.0: 0.193, 0.0: 0.000}
+
+def _published() -> tuple[dict[float, float], dict[float, float]]:
+    """Yang et al. 2008 (lower) and Pai & Patton 1997 (upper) at x_nd, as packaged."""
+    yang: dict[float, float] = {}
+    pai: dict[float, float] = {}
+    for p in published_limits():
+        (yang if p.source.startswith("Yang") else pai)[round(p.x_nd, 6)] = p.v_nd
+    return yang, pai
 
 
 def _cell(value: float | None) -> str:
@@ -50,6 +52,7 @@ def table(result: dict) -> str:
         return float(np.asarray(models[kind].polynomial(limit, 0.0, 0.0).value(x)))
 
     vert, rot = PerturbationKind.VERTICAL, PerturbationKind.ROTATION
+    yang, pai = _published()
     head = (
         "| x_nd | lower (here) | thesis T2 vert | thesis T2 rot | Yang 2008 7-link "
         "| upper (here) | thesis T2 vert | thesis T2 rot | Pai & Patton 1997 |"
@@ -61,11 +64,11 @@ def table(result: dict) -> str:
             _cell(solved["lower"].get(x)),
             _cell(thesis(vert, "lower", x)),
             _cell(thesis(rot, "lower", x)),
-            _cell(YANG_2008_LOWER.get(x)),
+            _cell(yang.get(x)),
             _cell(solved["upper"].get(x)),
             _cell(thesis(vert, "upper", x)),
             _cell(thesis(rot, "upper", x)),
-            _cell(PAI_PATTON_1997_UPPER.get(x)),
+            _cell(pai.get(x)),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     fits = result["fit_details"]

@@ -365,3 +365,22 @@ def least_squares_table2(
             y = np.array([getattr(r, limit).coefficients[i] for r in rows])
             out[limit][name] = np.linalg.lstsq(design, y, rcond=None)[0]
     return out
+
+
+@dataclass(frozen=True, slots=True)
+class PublishedPoint:
+    """One published FSR limit value (``data/published_limits.csv``: sources, conversions)."""
+
+    source: str
+    limit: str
+    x_nd: float
+    v_nd: float
+
+
+def published_limits() -> tuple[PublishedPoint, ...]:
+    """Published unperturbed limits (Yang et al. 2008, Pai & Patton 1997) in this package's
+    coordinates, as the thesis's Fig. 7 sets them beside its own."""
+    return tuple(
+        PublishedPoint(r["source"], r["limit"], float(r["x_nd"]), float(r["v_nd"]))
+        for r in _read_csv("published_limits.csv")
+    )

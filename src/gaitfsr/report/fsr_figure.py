@@ -41,12 +41,15 @@ def fsr_figure(
     references: Mapping[str, tuple[Curve, Curve]] | None = None,
     path: str | Path | None = None,
     title: str = "Feasible stability region (cf. thesis Fig. 7)",
+    published: bool | None = None,
 ) -> Any:
     """Plot the computed limits (points + Eq. 3.5 fits) with reference limits.
 
     ``references`` maps a label to (lower(x_nd), upper(x_nd)) callables; None uses
-    :func:`thesis_unperturbed_references`. Returns the matplotlib Figure; writes it to
-    ``path`` when given.
+    :func:`thesis_unperturbed_references`. ``published`` adds the published unperturbed
+    limits the thesis's Fig. 7 compares with (Yang et al. 2008, Pai & Patton 1997;
+    :func:`gaitfsr.fsr.tables.published_limits`); None: only for an unperturbed result.
+    Returns the matplotlib Figure; writes it to ``path`` when given.
     """
     import matplotlib
 
@@ -79,6 +82,10 @@ def fsr_figure(
         style = styles[i % len(styles)]
         ax.plot(grid, lo(grid), style, color="black", lw=1.0, label=label)
         ax.plot(grid, up(grid), style, color="black", lw=1.0)
+    if published is None:
+        published = result.inputs.get("perturbation", {}).get("kind") == "none"
+    if published:
+        _draw_published(ax)
     ax.axvline(0.0, color="0.6", lw=0.8)
     ax.axvline(-1.0, color="0.6", lw=0.8)
     ax.text(0.0, ax.get_ylim()[1], " toe", va="top", fontsize=8, color="0.4")
@@ -91,3 +98,14 @@ def fsr_figure(
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig
+
+
+def _draw_published(ax: Any) -> None:
+    from gaitfsr.fsr.tables import published_limits
+
+    by_source: dict[str, list[tuple[float, float]]] = {}
+    for point in published_limits():
+        by_source.setdefault(point.source, []).append((point.x_nd, point.v_nd))
+    for (source, xy), marker in zip(by_source.items(), ("s", "D", "o"), strict=False):
+        x, v = zip(*xy, strict=True)
+        ax.plot(x, v, marker, mfc="none", color="tab:blue", ms=5, ls="none", label=source)
