@@ -266,6 +266,7 @@ def test_fig8_grid_draws_what_the_tables_say(tmp_path: Path) -> None:
         (["--conditions", "/nonexistent.csv"], "does not exist"),
         (["--positions", "0:1"], "START:STOP:COUNT"),
         (["--workers", "0"], "--workers"),
+        (["--formulation", "/nonexistent.toml"], "does not exist"),
         (["--scheduler", "tcp://127.0.0.1:1", "--dask-local", "2"], "at most one"),
     ],
 )
@@ -292,6 +293,34 @@ def test_collocation_task_beyond_g_is_infeasible_and_specs_carry_the_formulation
     bad = point_spec(cond, Limit.UPPER, -1.0, SweepSettings(solver_options={"x": 1}))
     with pytest.raises(InputError, match="formulation"):
         solve_point(bad)
+
+
+def test_a_sweeps_own_formulation_is_in_every_key_and_reaches_the_worker() -> None:
+    from gaitfsr.fsr import sweep as sweep_module
+    from gaitfsr.fsr.problem import FSRFormulation, ReactionConstraint
+    from gaitfsr.fsr.sweep import SolverName, default_solver_options, problem_key, solve_point
+
+    cond = next(c for c in thesis_conditions() if c.name == "vertical-3Hz-10cm-strict")
+    grid = {"positions_nd": (-1.0,), "limits": (Limit.UPPER,)}
+    custom = FSRFormulation(hat_tilt_max_rad=0.2, toe_reaction=ReactionConstraint.SOFT)
+    own = SweepSettings(
+        **grid,  # type: ignore[arg-type]
+        solver_options=default_solver_options(SolverName.COLLOCATION, custom),
+    )
+    default_tasks, _ = build_tasks([cond], SweepSettings(**grid))  # type: ignore[arg-type]
+    tasks, _ = build_tasks([cond], own)
+    assert tasks[0].key != default_tasks[0].key
+    assert solve_point(tasks[0].spec).status is PointStatus.INFEASIBLE  # beyond g: cheap
+    problem = sweep_module._COLLOCATION_CACHE[problem_key(tasks[0].spec)][0]
+    assert problem.formulation.hat_tilt_max_rad == 0.2
+    # the contact mode is the condition's (strict), not the formulation's
+    assert problem.formulation.toe_reaction is ReactionConstraint.HARD
+    with pytest.raises(InputError, match="collocation solver only"):
+        default_solver_options(SolverName.EVOLUTIONARY, custom)
+    older = json.loads(json.dumps(tasks[0].spec))
+    del older["solver_options"]["formulation"]["acceleration_weight"]
+    with pytest.raises(InputError, match="missing: acceleration_weight"):
+        solve_point(older)
 
 
 def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() -> None:

@@ -57,6 +57,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="boundary-point solver (default collocation; evolutionary = the thesis's GA)",
     )
     p.add_argument(
+        "--formulation",
+        default=None,
+        metavar="FILE",
+        help="collocation: modelling choices for every condition (TOML or JSON, as for "
+        "fsr compute; its toe_reaction is ignored: each condition's contact decides). "
+        "Part of every cache key",
+    )
+    p.add_argument(
         "--cold-starts",
         action="store_true",
         help="solve every point from the solver's own guesses instead of warm-starting it "
@@ -99,10 +107,15 @@ def run(args: argparse.Namespace) -> int:
         else tuple(float(x) for x in parse_range(args.positions))
     )
     solver = SolverName(args.solver)
+    formulation = None
+    if args.formulation is not None:
+        from gaitfsr.fsr.formulation_file import load_formulation
+
+        formulation = load_formulation(args.formulation)
     settings = SweepSettings(
         positions_nd=positions,
         solver=solver,
-        solver_options=default_solver_options(solver),
+        solver_options=default_solver_options(solver, formulation),
         warm_starts=not args.cold_starts,
         refine=not args.no_refine,
         seed_anchors=not args.no_seed_anchors,

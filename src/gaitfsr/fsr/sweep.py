@@ -42,7 +42,7 @@ from gaitfsr.fsr.conditions import (
 from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
 from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_limit
 from gaitfsr.fsr.grid import sweep_order, warm_start_sources
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.problem import FSRFormulation, Limit
 from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
@@ -434,20 +434,22 @@ def solve_point(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) 
 
 
 def collocation_options(
-    n_intervals: int | None = None, ipopt: Mapping[str, Any] | None = None
+    n_intervals: int | None = None,
+    ipopt: Mapping[str, Any] | None = None,
+    formulation: FSRFormulation | None = None,
 ) -> dict[str, Any]:
     """The collocation settings a sweep hashes: mesh, IPOPT options and the formulation.
 
-    The formulation is ``fsr/problem.py``'s default (its contact mode comes from each
-    condition); it is recorded whole so that a change of any default changes every key.
+    The formulation is ``fsr/problem.py``'s default unless given (its contact mode comes
+    from each condition, so its ``toe_reaction`` is dropped); it is recorded whole, so
+    that a change of any choice, or of any default, changes every key.
     """
     from dataclasses import asdict
 
     from gaitfsr.fsr.collocation import SolverOptions
-    from gaitfsr.fsr.problem import FSRFormulation
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS
 
-    form = FSRFormulation().to_dict()
+    form = (formulation or FSRFormulation()).to_dict()
     form.pop("toe_reaction")
     return {
         "n_intervals": DEFAULT_N_INTERVALS if n_intervals is None else int(n_intervals),
@@ -484,7 +486,8 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         warm_arrays,
     )
     from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
-    from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, ReactionConstraint
+    from gaitfsr.fsr.formulation_file import formulation_from_dict
+    from gaitfsr.fsr.problem import FSRProblem, ReactionConstraint
     from gaitfsr.fsr.problem import Limit as ProblemLimit
     from gaitfsr.fsr.region import (
         body_model,
@@ -495,14 +498,17 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value
-    form = FSRFormulation(toe_reaction=ReactionConstraint.SOFT if soft else ReactionConstraint.HARD)
-    expected = form.to_dict()
-    expected.pop("toe_reaction")
-    if canonical(expected) != canonical(options.get("formulation", {})):
+    recorded = dict(options.get("formulation") or {})
+    expected = set(FSRFormulation().to_dict()) - {"toe_reaction"}
+    if set(recorded) != expected:
         raise InputError(
-            "this worker's default FSR formulation differs from the sweep's (another "
-            "gaitfsr version?); sweeps support the default formulation only"
+            "the task's FSR formulation does not name this gaitfsr's choices (missing: "
+            f"{', '.join(sorted(expected - set(recorded))) or '-'}; unknown: "
+            f"{', '.join(sorted(set(recorded) - expected)) or '-'}): was the sweep set up "
+            "by another gaitfsr version?"
         )
+    recorded["toe_reaction"] = (ReactionConstraint.SOFT if soft else ReactionConstraint.HARD).value
+    form = formulation_from_dict(recorded, where="sweep task's solver_options.formulation")
     ipopt = SolverOptions(**dict(options.get("ipopt", {})))
     n_intervals = int(options["n_intervals"])
     x_nd = float(spec["x_nd"])
@@ -848,11 +854,19 @@ def write_outputs(result: SweepResult, out_dir: Path) -> dict[str, Path]:
     return paths
 
 
-def default_solver_options(solver: SolverName) -> dict[str, Any]:
-    """The solver settings a sweep records in every key (JSON-able)."""
+def default_solver_options(
+    solver: SolverName, formulation: FSRFormulation | None = None
+) -> dict[str, Any]:
+    """The solver settings a sweep records in every key (JSON-able); ``formulation``
+    (collocation only) replaces the default modelling choices."""
     if solver is SolverName.EVOLUTIONARY:
+        if formulation is not None:
+            raise InputError(
+                "a formulation file applies to the collocation solver only; the "
+                "evolutionary sweep solves the thesis's penalty cost with its own bounds"
+            )
         from gaitfsr.fsr.evolutionary import GASettings
 
         options: dict[str, Any] = GASettings().to_dict()
         return options
-    return collocation_options()
+    return collocation_options(formulation=formulation)
