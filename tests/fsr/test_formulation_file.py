@@ -161,3 +161,10 @@ def test_the_help_texts_example_file_is_valid(tmp_path: Path) -> None:
     form = load_formulation(path)
     assert form.friction_coefficient == 0.8
     assert form.initial_posture.source == "lab S07, mean of 12 toe-offs"
+
+
+def test_the_example_formulation_file_loads() -> None:
+    path = Path(__file__).resolve().parents[2] / "examples" / "formulation_lab.toml"
+    form = load_formulation(path)
+    assert form.friction_coefficient == 0.8
+    assert form.initial_posture.tolerance_rad == pytest.approx(math.radians(10.0))
