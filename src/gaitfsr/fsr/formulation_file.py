@@ -43,12 +43,8 @@ _ENUMS: dict[str, type[Enum]] = {
     "toe_reaction": ReactionConstraint,
     "stance_heel": StanceHeel,
 }
-_OPTIONAL = {
-    "friction_coefficient",
-    "max_joint_speed_rad_s",
-    "initial_com_vertical_speed_max_m_s",
-    "initial_hat_rate_max_rad_s",
-}
+#: fields whose default is None ("not used"): a file may set them back to None (JSON null)
+_OPTIONAL = {f.name for f in fields(FSRFormulation) if f.default is None}
 _JOINT_ORDER = ", ".join(j.name.lower() for j in Joint)
 
 
