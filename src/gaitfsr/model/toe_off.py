@@ -1,0 +1,198 @@
+"""The body's state at the swing foot's toe-off: the start of every FSR swing (thesis Fig. 5).
+
+The thesis starts each swing from "each joint's initial angle obtained from experimental
+data" and "initial joint moments" of an initial model (Fig. 5). :class:`ToeOffState` holds
+what a recording (``mocap``) or a normative table measures at that instant, and what the
+boundary-point problem (``fsr``) boxes its initial state with: joint angles, joint angular
+velocities and joint moments, each with a per-joint tolerance (half-width of the box), and
+where the numbers came from. Both rooms use it, so it lives in the model.
+
+Arrays are in :class:`~gaitfsr.model.indices.Joint` order (right ankle, knee, hip, left
+hip, knee, ankle; the right foot stands), in the anatomical convention of
+``model/joints.py`` (flexion and dorsiflexion positive). A tolerance of ``math.inf``
+leaves that joint free. The stance ankle is what the COM position and velocity of the
+boundary point set (x_nd, v_nd(0)): a measured state leaves it free
+(:meth:`ToeOffState.measured`), or it would pin the point itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitfsr.errors import InputError
+from gaitfsr.model.indices import N_JOINTS, Joint
+from gaitfsr.units import FloatArray
+
+_JOINT_ORDER = ", ".join(j.name.lower() for j in Joint)
+
+
+def _six(values: Sequence[float] | None, what: str, allow_inf: bool) -> tuple[float, ...] | None:
+    if values is None:
+        return None
+    out = tuple(float(v) for v in values)
+    if len(out) != N_JOINTS:
+        raise InputError(f"toe-off {what} needs {N_JOINTS} values ({_JOINT_ORDER}); got {len(out)}")
+    for v in out:
+        if math.isnan(v) or (math.isinf(v) and not allow_inf):
+            raise InputError(f"toe-off {what} must be finite numbers; got {out!r}")
+        if allow_inf and v < 0:
+            raise InputError(f"toe-off {what} must be >= 0 (half-widths); got {out!r}")
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class ToeOffState:
+    """Joint angles (rad), rates (rad/s) and moments (N m per kg of body mass) at toe-off,
+    each with per-joint tolerances; rates and moments may be absent (then free).
+
+    ``n_toe_offs`` is how many toe-offs the values were averaged over (0 for a table).
+    """
+
+    joint_angles_rad: tuple[float, ...]
+    angle_tolerance_rad: tuple[float, ...]
+    source: str
+    joint_rates_rad_s: tuple[float, ...] | None = None
+    rate_tolerance_rad_s: tuple[float, ...] | None = None
+    joint_moments_n_m_kg: tuple[float, ...] | None = None
+    moment_tolerance_n_m_kg: tuple[float, ...] | None = None
+    n_toe_offs: int = 0
+
+    def __post_init__(self) -> None:
+        _six(self.joint_angles_rad, "joint angles (rad)", allow_inf=False)
+        _six(self.angle_tolerance_rad, "angle tolerances (rad)", allow_inf=True)
+        for value, tol, what in (
+            (self.joint_rates_rad_s, self.rate_tolerance_rad_s, "joint rates (rad/s)"),
+            (self.joint_moments_n_m_kg, self.moment_tolerance_n_m_kg, "joint moments (N m/kg)"),
+        ):
+            if (value is None) != (tol is None):
+                raise InputError(f"toe-off {what}: give the values and their tolerances together")
+            _six(value, what, allow_inf=False)
+            _six(tol, f"{what} tolerances", allow_inf=True)
+        if not isinstance(self.source, str) or not self.source:
+            raise InputError("a toe-off state needs a source (where the values were measured)")
+        if self.n_toe_offs < 0:
+            raise InputError(f"n_toe_offs must be >= 0, got {self.n_toe_offs}")
+
+    @classmethod
+    def posture(
+        cls, joint_angles_rad: Sequence[float], tolerance_rad: float, source: str
+    ) -> ToeOffState:
+        """Angles only, one tolerance for every joint (the stance ankle included); rates and
+        moments free."""
+        if not (0.0 <= float(tolerance_rad) <= math.pi):
+            raise InputError(
+                f"toe-off angle tolerance must be in [0, pi] rad, got {tolerance_rad!r}"
+            )
+        return cls(
+            joint_angles_rad=tuple(float(v) for v in joint_angles_rad),
+            angle_tolerance_rad=(float(tolerance_rad),) * N_JOINTS,
+            source=source,
+        )
+
+    @classmethod
+    def measured(
+        cls,
+        joint_angles_rad: Sequence[float],
+        angle_tolerance_rad: Sequence[float],
+        joint_rates_rad_s: Sequence[float] | None,
+        rate_tolerance_rad_s: Sequence[float] | None,
+        source: str,
+        n_toe_offs: int = 0,
+        joint_moments_n_m_kg: Sequence[float] | None = None,
+        moment_tolerance_n_m_kg: Sequence[float] | None = None,
+    ) -> ToeOffState:
+        """A measured state whose boxes hold every joint but the stance ankle (module
+        docstring: x_nd and v_nd(0) set that one)."""
+
+        def free_stance_ankle(tol: Sequence[float] | None) -> tuple[float, ...] | None:
+            if tol is None:
+                return None
+            out = [float(v) for v in tol]
+            out[Joint.RIGHT_ANKLE] = math.inf
+            return tuple(out)
+
+        return cls(
+            joint_angles_rad=tuple(float(v) for v in joint_angles_rad),
+            angle_tolerance_rad=free_stance_ankle(angle_tolerance_rad) or (),
+            source=source,
+            joint_rates_rad_s=_six(joint_rates_rad_s, "joint rates (rad/s)", allow_inf=False),
+            rate_tolerance_rad_s=free_stance_ankle(rate_tolerance_rad_s),
+            joint_moments_n_m_kg=_six(joint_moments_n_m_kg, "joint moments", allow_inf=False),
+            moment_tolerance_n_m_kg=free_stance_ankle(moment_tolerance_n_m_kg),
+            n_toe_offs=n_toe_offs,
+        )
+
+    @classmethod
+    def from_dict(cls, data: dict[str, object]) -> ToeOffState:
+        """The inverse of :meth:`to_dict` (``"inf"`` for a free joint)."""
+
+        def numbers(key: str) -> tuple[float, ...] | None:
+            value = data.get(key)
+            if value is None:
+                return None
+            if not isinstance(value, list | tuple):
+                raise InputError(f"toe-off state: {key} must be a list of {N_JOINTS} numbers")
+            try:
+                return tuple(float(v) for v in value)
+            except (TypeError, ValueError):
+                raise InputError(f"toe-off state: {key} must be numbers, got {value!r}") from None
+
+        angles = numbers("joint_angles_rad")
+        tol = numbers("angle_tolerance_rad")
+        if angles is None or tol is None:
+            raise InputError("toe-off state needs joint_angles_rad and angle_tolerance_rad")
+        n = data.get("n_toe_offs", 0)
+        return cls(
+            joint_angles_rad=angles,
+            angle_tolerance_rad=tol,
+            source=str(data.get("source", "")),
+            joint_rates_rad_s=numbers("joint_rates_rad_s"),
+            rate_tolerance_rad_s=numbers("rate_tolerance_rad_s"),
+            joint_moments_n_m_kg=numbers("joint_moments_n_m_kg"),
+            moment_tolerance_n_m_kg=numbers("moment_tolerance_n_m_kg"),
+            n_toe_offs=int(n) if isinstance(n, int | float | str) else 0,
+        )
+
+    def angle_bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Lower and upper joint-angle bounds (6,), rad; ``±inf`` where a joint is free."""
+        ref = np.asarray(self.joint_angles_rad, dtype=float)
+        tol = np.asarray(self.angle_tolerance_rad, dtype=float)
+        return ref - tol, ref + tol
+
+    def rate_bounds(self) -> tuple[FloatArray, FloatArray] | None:
+        """Lower and upper joint-rate bounds (6,), rad/s; None when the rates are free."""
+        if self.joint_rates_rad_s is None or self.rate_tolerance_rad_s is None:
+            return None
+        ref = np.asarray(self.joint_rates_rad_s, dtype=float)
+        tol = np.asarray(self.rate_tolerance_rad_s, dtype=float)
+        return ref - tol, ref + tol
+
+    def moment_bounds_n_m(self, mass_kg: float) -> tuple[FloatArray, FloatArray] | None:
+        """Joint-moment bounds (6,) in N m for a body of ``mass_kg``; None when free."""
+        if self.joint_moments_n_m_kg is None or self.moment_tolerance_n_m_kg is None:
+            return None
+        ref = np.asarray(self.joint_moments_n_m_kg, dtype=float) * mass_kg
+        tol = np.asarray(self.moment_tolerance_n_m_kg, dtype=float) * mass_kg
+        return ref - tol, ref + tol
+
+    def to_dict(self) -> dict[str, object]:
+        def plain(values: tuple[float, ...] | None) -> list[float | str] | None:
+            # JSON has no infinity: a free joint is written "inf"
+            if values is None:
+                return None
+            return [("inf" if math.isinf(v) else v) for v in values]
+
+        return {
+            "joint_angles_rad": list(self.joint_angles_rad),
+            "angle_tolerance_rad": plain(self.angle_tolerance_rad),
+            "joint_rates_rad_s": plain(self.joint_rates_rad_s),
+            "rate_tolerance_rad_s": plain(self.rate_tolerance_rad_s),
+            "joint_moments_n_m_kg": plain(self.joint_moments_n_m_kg),
+            "moment_tolerance_n_m_kg": plain(self.moment_tolerance_n_m_kg),
+            "source": self.source,
+            "n_toe_offs": self.n_toe_offs,
+        }
