@@ -18,8 +18,8 @@ from gaitfsr.fsr.problem import (
     ReactionConstraint,
     StanceHeel,
     TerminalRest,
-    ToeOffPosture,
 )
+from gaitfsr.model.toe_off import ToeOffState
 
 
 def _unit(low: float, high: float) -> st.SearchStrategy[float]:
@@ -35,11 +35,20 @@ formulations = st.builds(
     friction_coefficient=st.none() | _unit(0.1, 2.0),
     stance_heel=st.sampled_from(StanceHeel),
     acceleration_weight=_unit(0.0, 1.0),
-    initial_posture=st.builds(
-        ToeOffPosture,
+    toe_off=st.builds(
+        ToeOffState.measured,
+        joint_angles_rad=st.tuples(*[_unit(-1.5, 1.5)] * 6),
+        angle_tolerance_rad=st.tuples(*[_unit(0.0, 1.0)] * 6),
+        joint_rates_rad_s=st.tuples(*[_unit(-8.0, 8.0)] * 6),
+        rate_tolerance_rad_s=st.tuples(*[_unit(0.0, 2.0)] * 6),
+        source=st.text(min_size=1, max_size=20),
+        n_toe_offs=st.integers(0, 50),
+    )
+    | st.builds(
+        ToeOffState.posture,
         joint_angles_rad=st.tuples(*[_unit(-1.5, 1.5)] * 6),
         tolerance_rad=_unit(0.0, 1.0),
-        source=st.text(max_size=20),
+        source=st.text(min_size=1, max_size=20),
     ),
     initial_hat_rate_max_rad_s=st.none() | _unit(0.1, 5.0),
 )
@@ -58,7 +67,7 @@ def test_a_toml_file_sets_some_choices_in_degrees_and_keeps_the_rest(tmp_path: P
         "hat_tilt_max_rad = 0.1745\n"
         "friction_coefficient = 0.8\n"
         'terminal_rest = "all-velocities"\n'
-        "[initial_posture]\n"
+        "[toe_off]\n"
         "joint_angles_deg = [-2.0, 12.0, 20.0, -8.0, 38.0, -12.0]\n"
         "tolerance_deg = 10.0\n"
         'source = "lab S07"\n'
@@ -67,17 +76,17 @@ def test_a_toml_file_sets_some_choices_in_degrees_and_keeps_the_rest(tmp_path: P
     default = FSRFormulation()
     assert form.hat_tilt_max_rad == 0.1745 and form.friction_coefficient == 0.8
     assert form.terminal_rest is TerminalRest.ALL_VELOCITIES
-    assert form.initial_posture.joint_angles_rad == pytest.approx(
+    assert form.toe_off.joint_angles_rad == pytest.approx(
         [math.radians(v) for v in (-2.0, 12.0, 20.0, -8.0, 38.0, -12.0)]
     )
-    assert form.initial_posture.tolerance_rad == pytest.approx(math.radians(10.0))
-    assert form.initial_posture.source == "lab S07"
+    assert form.toe_off.angle_tolerance_rad == pytest.approx([math.radians(10.0)] * 6)
+    assert form.toe_off.source == "lab S07"
     assert (
         form.with_(
             hat_tilt_max_rad=default.hat_tilt_max_rad,
-            friction_coefficient=None,
+            friction_coefficient=default.friction_coefficient,
             terminal_rest=default.terminal_rest,
-            initial_posture=default.initial_posture,
+            toe_off=default.toe_off,
         )
         == default
     )  # nothing else changed
@@ -101,14 +110,14 @@ def test_a_result_file_gives_back_the_choices_it_recorded(tmp_path: Path) -> Non
         ({"soft_reaction_weight": -5.0}, "soft_reaction_weight"),
         ({"duration_bounds_s": [0.3]}, "duration_bounds_s must be a list of 2"),
         ({"duration_bounds_s": [0.8, 0.3]}, "duration_bounds_s must satisfy"),
-        ({"initial_posture": {"joint_angles_deg": [1] * 6}}, "exactly one of tolerance"),
+        ({"toe_off": {"joint_angles_deg": [1] * 6}}, "exactly one of angle_tolerance"),
         (
-            {"initial_posture": {"joint_angles_deg": [1] * 5, "tolerance_deg": 5}},
+            {"toe_off": {"joint_angles_deg": [1] * 5, "tolerance_deg": 5}},
             "list of 6 numbers",
         ),
         (
             {
-                "initial_posture": {
+                "initial_posture": {  # the table's other accepted name
                     "joint_angles_deg": [1] * 6,
                     "joint_angles_rad": [0] * 6,
                     "tolerance_deg": 5,
@@ -160,11 +169,12 @@ def test_the_help_texts_example_file_is_valid(tmp_path: Path) -> None:
     path.write_text("\n".join(line.removeprefix("  ") for line in body.splitlines()))
     form = load_formulation(path)
     assert form.friction_coefficient == 0.8
-    assert form.initial_posture.source == "lab S07, mean of 12 toe-offs"
+    assert form.toe_off.source == "lab S07, mean of 12 toe-offs"
+    assert form.toe_off.rate_bounds() is not None
 
 
 def test_the_example_formulation_file_loads() -> None:
     path = Path(__file__).resolve().parents[2] / "examples" / "formulation_lab.toml"
     form = load_formulation(path)
     assert form.friction_coefficient == 0.8
-    assert form.initial_posture.tolerance_rad == pytest.approx(math.radians(10.0))
+    assert form.toe_off.angle_tolerance_rad[1] == pytest.approx(math.radians(10.0))

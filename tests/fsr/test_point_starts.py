@@ -68,6 +68,9 @@ class FakeProblem:
         lo, hi = self.formulation.duration_bounds_s
         return f"guess{round((duration_s - lo) / (hi - lo), 1)}"
 
+    def active_toe_off_bounds(self, solution: object) -> list[str]:
+        return []
+
 
 @pytest.fixture()
 def _no_kinematics(monkeypatch: pytest.MonkeyPatch) -> None:

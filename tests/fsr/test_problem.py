@@ -13,7 +13,6 @@ from gaitfsr.fsr.problem import (
     FSRFormulation,
     FSRProblem,
     Limit,
-    ToeOffPosture,
     base_expression,
 )
 from gaitfsr.fsr.region import body_model
@@ -27,6 +26,7 @@ from gaitfsr.model.perturbation import (
     Sinusoid,
     recorded,
 )
+from gaitfsr.model.toe_off import ToeOffState
 from gaitfsr.units import G
 
 
@@ -69,8 +69,8 @@ def test_formulation_rejects_bad_choices() -> None:
         FSRFormulation(hat_tilt_max_rad=2.0)
     with pytest.raises(InputError, match="friction_coefficient"):
         FSRFormulation(friction_coefficient=-0.1)
-    with pytest.raises(InputError, match="6 finite joint angles"):
-        ToeOffPosture((0.0, 0.1), 0.1, "x")
+    with pytest.raises(InputError, match="needs 6 values"):
+        ToeOffState.posture((0.0, 0.1), 0.1, "x")
     with pytest.raises(InputError, match="lower"):
         Limit.parse("sideways")
     assert FSRFormulation().with_(effort_weight=0.0).effort_weight == 0.0
@@ -120,3 +120,45 @@ def test_smoothed_torque_limits_match_the_actuator_model_away_from_switches(
         ref = act.active_torques(a, phi, phid, params) + act.passive_torques(phi, phid, params)
         got = np.asarray(smooth(a, phi, phid), dtype=float).ravel()
         assert got == pytest.approx(ref, rel=1e-3, abs=0.05)
+
+
+def test_thesis_literal_is_the_literal_reading_field_for_field() -> None:
+    from dataclasses import fields
+
+    from gaitfsr.fsr.problem import THESIS_LITERAL, TerminalRest, formulation_preset
+
+    lit = THESIS_LITERAL
+    # §3.3.1 as the GA read it: initial angles in a wide box, rates and activations free
+    winter_deg = (-3.0, 15.0, 25.0, -5.0, 40.0, -15.0)
+    assert lit.toe_off.joint_angles_rad == pytest.approx([math.radians(v) for v in winter_deg])
+    assert lit.toe_off.angle_tolerance_rad == pytest.approx([math.radians(20.0)] * 6)
+    assert lit.toe_off.rate_bounds() is None and lit.toe_off.moment_bounds_n_m(80.0) is None
+    assert lit.friction_coefficient is None
+    assert lit.terminal_rest is TerminalRest.COM_HORIZONTAL
+    assert lit.hat_tilt_max_rad == pytest.approx(math.radians(15.0))
+    assert lit.initial_hat_rate_max_rad_s is None and lit.initial_com_vertical_speed_max_m_s is None
+    # every other choice is the default's
+    differs = {"toe_off", "friction_coefficient", "hat_tilt_max_rad", "initial_hat_rate_max_rad_s"}
+    grounded = FSRFormulation()
+    for f in fields(FSRFormulation):
+        if f.name not in differs:
+            assert getattr(lit, f.name) == getattr(grounded, f.name), f.name
+    assert formulation_preset("thesis-literal") == lit
+    assert formulation_preset("grounded") == grounded
+    assert formulation_preset("nonsense") is None
+
+
+def test_the_grounded_toe_off_box_holds_rates_and_moments_but_not_the_stance_ankle(
+    model: tuple[object, object],
+) -> None:
+    from gaitfsr.fsr.problem import THESIS_LITERAL
+
+    dyn, acts = model
+    form = FSRFormulation()
+    problem = FSRProblem(winter(), NO_PERTURBATION, Limit.LOWER, dyn, acts, form)  # type: ignore[arg-type]
+    x0 = ca.SX.sym("x0", 20)
+    rows = problem._toe_off_rows(x0)
+    # 5 angles + 5 rates + 5 moments: the stance ankle's three are free
+    assert len(rows) == 15
+    literal = FSRProblem(winter(), NO_PERTURBATION, Limit.LOWER, dyn, acts, THESIS_LITERAL)  # type: ignore[arg-type]
+    assert len(literal._toe_off_rows(x0)) == 6  # the six angles, rates and moments free

@@ -166,10 +166,10 @@ def test_soft_penalty_beyond_gravity_solves_and_its_slack_is_the_tension() -> No
     # elastic mode: at the optimum the slack equals max(0, -F_n / m g), the thesis's penalty
     import casadi as ca
 
-    from gaitfsr.fsr.problem import ReactionConstraint
+    from gaitfsr.fsr.problem import THESIS_LITERAL, ReactionConstraint
 
     shake = vertical(0.10, 3.0)
-    form = FSRFormulation(toe_reaction=ReactionConstraint.SOFT)
+    form = THESIS_LITERAL.with_(toe_reaction=ReactionConstraint.SOFT)
     dyn, act = body_model(winter(), shake, form)
     problem = FSRProblem(winter(), shake, Limit.LOWER, dyn, act, form)
     point = solve_boundary_point(problem, -1.25, n_intervals=MESH)

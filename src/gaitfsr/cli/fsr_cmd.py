@@ -10,6 +10,7 @@ FSR_SUBCOMMAND_MODULES: tuple[str, ...] = (
     "gaitfsr.cli.fsr_compute_cmd",
     "gaitfsr.cli.fsr_table_cmd",
     "gaitfsr.cli.fsr_sweep_cmd",
+    "gaitfsr.cli.fsr_formulations_cmd",
 )
 
 

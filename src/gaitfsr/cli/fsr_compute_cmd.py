@@ -35,9 +35,11 @@ EXAMPLES = """examples:
 
 lab.toml (any FSRFormulation field; docs/fsr.md lists them with their sources):
   friction_coefficient = 0.8
-  [initial_posture]   # your measured toe-off: right ankle, knee, hip, left hip, knee, ankle
+  [toe_off]   # your measured toe-off: right ankle, knee, hip, left hip, knee, ankle
   joint_angles_deg = [-2.0, 12.0, 20.0, -8.0, 38.0, -12.0]
-  tolerance_deg = 10.0
+  angle_tolerance_deg = [inf, 5, 5, 5, 5, 8]
+  joint_rates_rad_s = [0.0, 1.0, -1.1, 2.4, 4.7, -4.5]
+  rate_tolerance_rad_s = [inf, 0.8, 0.8, 0.8, 1.0, 1.2]
   source = "lab S07, mean of 12 toe-offs"
 """
 

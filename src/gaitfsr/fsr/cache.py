@@ -44,7 +44,7 @@ from gaitfsr.jsonio import atomic_write_text, to_plain
 #: see ``fsr/problem.py``). Bump it only when the problem being solved changes (a new
 #: constraint, a changed bound, a different contact law), not with every release: it is
 #: part of every cache key, so bumping it invalidates every cached point.
-FORMULATION_VERSION = "fsr-point-2"
+FORMULATION_VERSION = "fsr-point-3"
 
 #: Layout version of the record files themselves.
 RECORD_SCHEMA_VERSION = 1

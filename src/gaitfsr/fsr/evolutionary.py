@@ -722,7 +722,9 @@ def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> Swi
     from gaitfsr.model import actuators as act
 
     rom = act.range_of_motion(body)
-    box = formulation.initial_posture.bounds()
+    # a free joint of the toe-off state (inf) is searched within its range of motion
+    angle_lo, angle_hi = formulation.toe_off.angle_bounds()
+    box = (np.maximum(angle_lo, rom.lower_rad), np.minimum(angle_hi, rom.upper_rad))
     return SwingLimits(
         duration_bounds_s=tuple(formulation.duration_bounds_s),
         hat_tilt_max_rad=float(formulation.hat_tilt_max_rad),

@@ -4,16 +4,18 @@ The file holds any fields of :class:`~gaitfsr.fsr.problem.FSRFormulation` under 
 of :meth:`~gaitfsr.fsr.problem.FSRFormulation.to_dict` (SI units, angles in radians);
 the rest keep their defaults. TOML or JSON; a result file of ``gaitfsr fsr compute
 --out FILE.json`` works too (its ``inputs.formulation``), so a run can be repeated with
-the choices it recorded. The toe-off posture, the choice a user most often brings from
+the choices it recorded. The toe-off state, the choice a user most often brings from
 their own recordings, may also be given in degrees::
 
     hat_tilt_max_rad = 0.1745
     friction_coefficient = 0.8
 
-    [initial_posture]
+    [toe_off]
     # right ankle, right knee, right hip, left hip, left knee, left ankle (model/joints.py)
     joint_angles_deg = [-2.0, 12.0, 20.0, -8.0, 38.0, -12.0]
-    tolerance_deg = 10.0
+    angle_tolerance_deg = [inf, 5, 5, 5, 5, 8]     # one number, or one per joint
+    joint_rates_rad_s = [0.0, 1.0, -1.2, 2.5, 5.0, -5.0]   # optional, with its tolerances
+    rate_tolerance_rad_s = [inf, 0.8, 0.8, 0.8, 1.0, 1.2]
     source = "lab S07, mean of 12 toe-offs"
 """
 
@@ -34,17 +36,19 @@ from gaitfsr.fsr.problem import (
     ReactionConstraint,
     StanceHeel,
     TerminalRest,
-    ToeOffPosture,
+    formulation_preset,
+    formulation_presets,
 )
 from gaitfsr.model.indices import Joint
+from gaitfsr.model.toe_off import ToeOffState
 
 _ENUMS: dict[str, type[Enum]] = {
     "terminal_rest": TerminalRest,
     "toe_reaction": ReactionConstraint,
     "stance_heel": StanceHeel,
 }
-#: fields whose default is None ("not used"): a file may set them back to None (JSON null)
-_OPTIONAL = {f.name for f in fields(FSRFormulation) if f.default is None}
+#: fields that may be None ("not used"): a file may set them to None (JSON null)
+_OPTIONAL = {f.name for f in fields(FSRFormulation) if "None" in str(f.type)}
 _JOINT_ORDER = ", ".join(j.name.lower() for j in Joint)
 
 
@@ -53,7 +57,7 @@ def formulation_from_dict(data: Mapping[str, Any], where: str = "formulation") -
 
     Unknown names, wrong types and out-of-range values are an :class:`InputError` that
     names the field (``where`` says which file or table it came from)."""
-    known = {f.name for f in fields(FSRFormulation)}
+    known = {f.name for f in fields(FSRFormulation)} | {"initial_posture"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(
@@ -66,8 +70,8 @@ def formulation_from_dict(data: Mapping[str, Any], where: str = "formulation") -
             changes[name] = _enum(_ENUMS[name], value, f"{where}: {name}")
         elif name == "duration_bounds_s":
             changes[name] = tuple(_numbers(value, 2, f"{where}: {name}"))
-        elif name == "initial_posture":
-            changes[name] = _posture(value, f"{where}: initial_posture")
+        elif name in ("toe_off", "initial_posture"):  # the older name of the same table
+            changes["toe_off"] = _toe_off(value, f"{where}: {name}")
         elif name in _OPTIONAL and value is None:
             changes[name] = None
         else:
@@ -76,10 +80,18 @@ def formulation_from_dict(data: Mapping[str, Any], where: str = "formulation") -
 
 
 def load_formulation(path: str | Path) -> FSRFormulation:
-    """Read a formulation file (TOML, JSON, or a ``fsr compute`` result JSON)."""
+    """A preset's name (``gaitfsr fsr formulations``), or a formulation file (TOML, JSON,
+    or a ``fsr compute`` result JSON)."""
+    preset = formulation_preset(str(path)) if not Path(path).exists() else None
+    if preset is not None:
+        return preset
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"formulation file {p} does not exist")
+        names = ", ".join(f.name for f in formulation_presets())
+        raise InputError(
+            f"formulation file {p} does not exist, and it is not a preset ({names}; "
+            "gaitfsr fsr formulations lists them)"
+        )
     kind = "JSON" if p.suffix.lower() == ".json" else "TOML"
     try:
         text = p.read_text(encoding="utf-8")
@@ -117,25 +129,84 @@ def _enum(kind: type[Enum], value: Any, what: str) -> Enum:
         raise InputError(f"{what} must be one of {allowed}, got {value!r}") from None
 
 
-def _posture(value: Any, what: str) -> ToeOffPosture:
+def _toe_off(value: Any, what: str) -> ToeOffState:
+    """A ``[toe_off]`` table: :meth:`ToeOffState.to_dict`'s names, angles also in degrees
+    (``*_deg``), a tolerance either one number for every joint or one per joint, and
+    ``inf`` (or ``"inf"``) for a free joint."""
     if not isinstance(value, dict):
-        raise InputError(f"{what} must be a table (joint angles, tolerance, source)")
+        raise InputError(f"{what} must be a table (joint angles, tolerances, source)")
+    allowed = {
+        "joint_angles_rad",
+        "joint_angles_deg",
+        "angle_tolerance_rad",
+        "angle_tolerance_deg",
+        "tolerance_rad",
+        "tolerance_deg",
+        "joint_rates_rad_s",
+        "rate_tolerance_rad_s",
+        "joint_moments_n_m_kg",
+        "moment_tolerance_n_m_kg",
+        "source",
+        "n_toe_offs",
+    }
     keys = set(value)
-    allowed = {"joint_angles_rad", "joint_angles_deg", "tolerance_rad", "tolerance_deg", "source"}
     if keys - allowed:
         raise InputError(f"{what}: unknown key(s) {', '.join(sorted(keys - allowed))}")
-    angles = _one_of(value, "joint_angles", what)
-    tolerance = _one_of(value, "tolerance", what)
+    table = dict(value)
+    for old in ("tolerance_rad", "tolerance_deg"):  # the short name of the angle tolerance
+        if old in table:
+            table.setdefault(f"angle_{old}", table.pop(old))
     n = len(Joint)
+    angles, in_deg = _one_of(table, "joint_angles", what)
     rad = [
-        math.radians(v) if angles[1] else v
-        for v in _numbers(angles[0], n, f"{what}: joint angles ({_JOINT_ORDER})")
+        math.radians(v) if in_deg else v
+        for v in _numbers(angles, n, f"{what}: joint angles ({_JOINT_ORDER})")
     ]
-    tol = _number(tolerance[0], f"{what}: tolerance")
-    source = value.get("source", "formulation file")
+    tol_value, tol_deg = _one_of(table, "angle_tolerance", what)
+    tol = [math.radians(v) if tol_deg else v for v in _tolerances(tol_value, n, what)]
+
+    def optional(stem: str, tol_key: str) -> tuple[list[float] | None, list[float] | None]:
+        given, tol_given = table.get(stem) is not None, table.get(tol_key) is not None
+        if given != tol_given:
+            raise InputError(f"{what}: give {stem} and {tol_key} together")
+        if not given:  # absent, or None (JSON null): free
+            return None, None
+        return _numbers(table[stem], n, f"{what}: {stem}"), _tolerances(table[tol_key], n, what)
+
+    rates, rate_tol = optional("joint_rates_rad_s", "rate_tolerance_rad_s")
+    moments, moment_tol = optional("joint_moments_n_m_kg", "moment_tolerance_n_m_kg")
+    source = table.get("source", "formulation file")
     if not isinstance(source, str):
         raise InputError(f"{what}: source must be text, got {source!r}")
-    return ToeOffPosture(tuple(rad), math.radians(tol) if tolerance[1] else tol, source)
+    count = table.get("n_toe_offs", 0)
+    if isinstance(count, bool) or not isinstance(count, int):
+        raise InputError(f"{what}: n_toe_offs must be a whole number, got {count!r}")
+    return ToeOffState(
+        joint_angles_rad=tuple(rad),
+        angle_tolerance_rad=tuple(tol),
+        source=source,
+        joint_rates_rad_s=None if rates is None else tuple(rates),
+        rate_tolerance_rad_s=None if rate_tol is None else tuple(rate_tol),
+        joint_moments_n_m_kg=None if moments is None else tuple(moments),
+        moment_tolerance_n_m_kg=None if moment_tol is None else tuple(moment_tol),
+        n_toe_offs=count,
+    )
+
+
+def _tolerances(value: Any, count: int, what: str) -> list[float]:
+    """One half-width for every joint, or ``count`` of them; ``inf``/"inf": free."""
+    items = value if isinstance(value, list | tuple) else [value] * count
+    if len(items) != count:
+        raise InputError(f"{what}: a tolerance is one number or a list of {count}")
+    out = []
+    for v in items:
+        if v == "inf" or (isinstance(v, float) and v == math.inf):
+            out.append(math.inf)
+        elif isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
+            raise InputError(f"{what}: tolerances must be numbers >= 0 (or inf), got {v!r}")
+        else:
+            out.append(float(v))
+    return out
 
 
 def _one_of(table: Mapping[str, Any], stem: str, what: str) -> tuple[Any, bool]:

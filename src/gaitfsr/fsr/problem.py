@@ -10,7 +10,7 @@ penalty terms become what they mean, hard constraints (term numbers of Eq. 3.3/3
   angles that change smoothly): ``w_12 * mean(adot^2)`` (the rate of activation, hence of
   torque) and ``w_acc * mean((qdd * bh / g)^2)`` (the segments' angular accelerations);
 - initial state (the left toe-off): COM at ``x_nd``; left toe on the ground, left heel
-  above it; joint angles within ``initial_posture`` (a box around a measured toe-off
+  above it; joint angles, rates and moments within ``toe_off`` (boxes around a measured toe-off
   posture); velocities and activations free;
 - dynamics: ``M qdd + h = B^T tau + Q_contact`` (implicit), ``tau`` from activations by
   Eq. 3.1 within the angle- and velocity-dependent maxima, activations by Eq. 3.2;
@@ -45,13 +45,15 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
-from gaitfsr.fsr.collocation import InitialGuess, OptimalControlProblem
+from gaitfsr.fsr.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
 from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET, segment_angles
 from gaitfsr.model.kinematics import base_vector
+from gaitfsr.model.normative import packaged_normative_toe_off
 from gaitfsr.model.perturbation import Axis, Perturbation
+from gaitfsr.model.toe_off import ToeOffState
 from gaitfsr.units import G
 
 FloatArray = npt.NDArray[np.float64]
@@ -119,31 +121,6 @@ class StanceHeel(Enum):
     BODY_MODEL = "body-model"
 
 
-@dataclass(frozen=True, slots=True)
-class ToeOffPosture:
-    """A posture at the swing foot's toe-off: joint angles (rad, :class:`Joint` order,
-    anatomical convention of ``model/joints.py``) and the box half-width allowed around
-    each. ``source`` names where the angles were measured."""
-
-    joint_angles_rad: tuple[float, ...]
-    tolerance_rad: float
-    source: str
-
-    def __post_init__(self) -> None:
-        if len(self.joint_angles_rad) != NJ or not all(
-            math.isfinite(v) for v in self.joint_angles_rad
-        ):
-            raise InputError(
-                f"toe-off posture needs {NJ} finite joint angles (rad) in the order "
-                f"{', '.join(j.name.lower() for j in Joint)}; got {self.joint_angles_rad!r}"
-            )
-        require_in_range("initial posture tolerance_rad", self.tolerance_rad, 0.0, math.pi)
-
-    def bounds(self) -> tuple[FloatArray, FloatArray]:
-        ref = np.asarray(self.joint_angles_rad, dtype=float)
-        return ref - self.tolerance_rad, ref + self.tolerance_rad
-
-
 def _deg(*values: float) -> tuple[float, ...]:
     return tuple(math.radians(v) for v in values)
 
@@ -151,11 +128,12 @@ def _deg(*values: float) -> tuple[float, ...]:
 #: Joint angles at the contralateral (left) toe-off, ~10 % of the right gait cycle
 #: (right: stance; left: at its own toe-off, ~60 % of its cycle): Winter (2009),
 #: Biomechanics and Motor Control of Human Movement, App. A, normal cadence sagittal
-#: angles (hip flexion, knee flexion, ankle dorsiflexion), read at those instants.
-WINTER_TOE_OFF = ToeOffPosture(
-    joint_angles_rad=_deg(-3.0, 15.0, 25.0, -5.0, 40.0, -15.0),
-    tolerance_rad=math.radians(20.0),
-    source="Winter 2009, App. A (normal cadence), at contralateral toe-off; box +/-20 deg",
+#: angles (hip flexion, knee flexion, ankle dorsiflexion), read at those instants; every
+#: joint boxed +/-20 deg, rates and moments free (the thesis's literal reading, §3.3.1).
+WINTER_TOE_OFF = ToeOffState.posture(
+    _deg(-3.0, 15.0, 25.0, -5.0, 40.0, -15.0),
+    math.radians(20.0),
+    "Winter 2009, App. A (normal cadence), at contralateral toe-off; box +/-20 deg",
 )
 
 
@@ -170,14 +148,18 @@ class FSRFormulation:
     #: ~38-40 % of a ~1.0-1.1 s stride); slow walking up to ~0.6-0.7 s.
     duration_bounds_s: tuple[float, float] = (0.3, 0.8)
     #: Term 10: largest HAT tilt from upright during the swing, rad (trunk pitch stays
-    #: within ~+/-10 deg in walking: Winter 2009; we allow 15 deg).
-    hat_tilt_max_rad: float = math.radians(15.0)
+    #: within ~+/-10 deg in walking: Winter 2009).
+    hat_tilt_max_rad: float = math.radians(10.0)
     #: Term 10: largest change of the HAT COM height from start to end, m.
     hat_height_tolerance_m: float = 0.05
-    #: Term 3: hard or soft compressive toe reaction; friction cone (None: no cone).
+    #: Term 3: hard or soft compressive toe reaction; friction cone at the stance toe
+    #: (None: no cone). 0.8: a dry shoe-floor contact, the thesis's "non-slip situation"
+    #: (§3.3.1), well above the ~0.2 that normal walking requires and the 0.5 taken as
+    #: the least a safe walking surface offers (Redfern et al. 2001, Ergonomics 44:1138);
+    #: docs/fsr.md gives the sensitivity (at 0.5, x_nd = -2 has no balanced swing).
     toe_reaction: ReactionConstraint = ReactionConstraint.HARD
     soft_reaction_weight: float = 100.0
-    friction_coefficient: float | None = None
+    friction_coefficient: float | None = 0.8
     #: Stance-heel support.
     stance_heel: StanceHeel = StanceHeel.RIGID
     heel_complementarity_m: float = 1e-4
@@ -197,13 +179,16 @@ class FSRFormulation:
     #: Stance heel rise allowed at toe-off, rad: the stance foot is flat from ~8 % to
     #: ~30 % of its cycle (Winter 2009), which holds the contralateral toe-off (~10 %).
     initial_stance_heel_rise_max_rad: float = math.radians(5.0)
-    #: Initial posture (toe-off) box around a measured posture.
-    initial_posture: ToeOffPosture = WINTER_TOE_OFF
+    #: The toe-off state (thesis Fig. 5): boxes on the initial joint angles, rates and
+    #: moments around measured or normative values (:class:`ToeOffState`).
+    toe_off: ToeOffState = field(default_factory=packaged_normative_toe_off)
     #: Toe-off state limits (None: free): the COM's vertical speed relative to the BOS,
-    #: m/s (small at toe-off in normal gait, Winter 2009: |v_y| < ~0.2 m/s), and the
-    #: HAT's angular rate, rad/s (trunk pitch rates in walking < ~0.5 rad/s).
+    #: m/s (the joint-rate box already sets it), and the HAT's angular rate, rad/s: the
+    #: trunk pitches by ~+/-2-3 deg at the step frequency in walking (Thorstensson et al.
+    #: 1984; Winter 2009), < ~0.5 rad/s. The joint boxes do not hold it: the stance ankle's
+    #: rate is free.
     initial_com_vertical_speed_max_m_s: float | None = None
-    initial_hat_rate_max_rad_s: float | None = None
+    initial_hat_rate_max_rad_s: float | None = 0.5
     #: Largest joint angular speed, rad/s (terms 4-5); None: the actuators' own limits
     #: (the concentric zero-torque speeds of Anderson et al. 2007).
     max_joint_speed_rad_s: float | None = None
@@ -255,15 +240,57 @@ class FSRFormulation:
             "initial_stance_heel_rise_max_rad": self.initial_stance_heel_rise_max_rad,
             "smoothness_weight": self.smoothness_weight,
             "acceleration_weight": self.acceleration_weight,
-            "initial_posture": {
-                "joint_angles_rad": list(self.initial_posture.joint_angles_rad),
-                "tolerance_rad": self.initial_posture.tolerance_rad,
-                "source": self.initial_posture.source,
-            },
+            "toe_off": self.toe_off.to_dict(),
             "max_joint_speed_rad_s": self.max_joint_speed_rad_s,
             "initial_com_vertical_speed_max_m_s": self.initial_com_vertical_speed_max_m_s,
             "initial_hat_rate_max_rad_s": self.initial_hat_rate_max_rad_s,
         }
+
+
+#: The literal reading of thesis §3.3.1: the GA's "seven initial angular velocities, and
+#: seven initial angles" free within wide ranges (a +/-20 deg box around Winter's posture,
+#: every joint, rates and activations free), no friction cone, the COM's horizontal
+#: velocity at rest at the end (term 2), a trunk within 15 deg of upright.
+THESIS_LITERAL = FSRFormulation(
+    hat_tilt_max_rad=math.radians(15.0),
+    friction_coefficient=None,
+    toe_off=WINTER_TOE_OFF,
+    initial_hat_rate_max_rad_s=None,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class FormulationPreset:
+    name: str
+    description: str
+    formulation: FSRFormulation
+
+
+def formulation_presets() -> tuple[FormulationPreset, ...]:
+    """The named formulations (``--formulation NAME``); the first is the default."""
+    return (
+        FormulationPreset(
+            "grounded",
+            "the default: the toe-off state boxed around normative gait (angles, rates, "
+            "moments; Schwartz et al. 2008), friction cone mu = 0.8, trunk within 10 deg "
+            "of upright and pitching < 0.5 rad/s at toe-off (docs/fsr.md)",
+            FSRFormulation(),
+        ),
+        FormulationPreset(
+            "thesis-literal",
+            "thesis §3.3.1 read literally: initial angles in a +/-20 deg box, initial "
+            "rates and activations free, no friction cone, trunk within 15 deg",
+            THESIS_LITERAL,
+        ),
+    )
+
+
+def formulation_preset(name: str) -> FSRFormulation | None:
+    """The preset called ``name``, or None if there is none."""
+    for preset in formulation_presets():
+        if preset.name == name.strip().lower():
+            return preset.formulation
+    return None
 
 
 def base_expression(perturbation: Perturbation, t: Any, horizon_s: float = 3.0) -> Any:
@@ -399,8 +426,11 @@ class FSRProblem:
             rows.append((s["normal"] / w + u[self.n_u - 1], 0.0, math.inf))
         if form.friction_coefficient is not None:
             mu = form.friction_coefficient
-            rows.append(((mu * s["normal"] - s["tangential"]) / w, 0.0, math.inf))
-            rows.append(((mu * s["normal"] + s["tangential"]) / w, 0.0, math.inf))
+            # under the soft penalty the slack that covers a tension covers the cone too:
+            # a pulled toe has no friction to give, and the penalty already prices the pull
+            normal = s["normal"] / w + (u[self.n_u - 1] if self.uses_tension_slack else 0)
+            rows.append((mu * normal - s["tangential"] / w, 0.0, math.inf))
+            rows.append((mu * normal + s["tangential"] / w, 0.0, math.inf))
         if self.uses_heel_force:
             rows.append((ht[1, 0], 0.0, math.inf))  # stance heel above the ground
             rows.append((u[NJ] * ht[1, 0], -math.inf, form.heel_complementarity_m))
@@ -454,10 +484,7 @@ class FSRProblem:
             brows.append(((com_T - pT["heel_toe_bos"][0, 0]) / fl, 0.0, math.inf))
         else:
             brows.append(((pT["heel_toe_bos"][0, 1] - com_T) / fl, 0.0, math.inf))
-        jlo, jhi = form.initial_posture.bounds()
-        phi0 = ca.mtimes(ca.DM(JOINT_MATRIX), x0[:NQ]) + ca.DM(JOINT_OFFSET)
-        for j in range(NJ):
-            brows.append((phi0[j], float(jlo[j]), float(jhi[j])))  # toe-off posture box
+        brows += self._toe_off_rows(x0)
         if form.initial_com_vertical_speed_max_m_s is not None:
             vy = form.initial_com_vertical_speed_max_m_s
             brows.append((p0["com_vel_bos"][1], -vy, vy))
@@ -503,6 +530,54 @@ class FSRProblem:
             z_of_xdot=z_of_xdot,
         )
 
+    def _toe_off_rows(self, x0: Any) -> list[tuple[Any, float, float]]:
+        """Boundary rows of the toe-off box (thesis Fig. 5): joint angles, rates and
+        moments at t = 0 within :attr:`FSRFormulation.toe_off`; free joints get no row."""
+        state = self.formulation.toe_off
+        phi0 = ca.mtimes(ca.DM(JOINT_MATRIX), x0[:NQ]) + ca.DM(JOINT_OFFSET)
+        phid0 = ca.mtimes(ca.DM(JOINT_MATRIX), x0[NQ : 2 * NQ])
+        boxes: list[tuple[Any, tuple[FloatArray, FloatArray] | None]] = [
+            (phi0, state.angle_bounds()),
+            (phid0, state.rate_bounds()),
+        ]
+        moments = state.moment_bounds_n_m(self.body.mass_kg)
+        if moments is not None:
+            tau0 = self.actuators.torque(x0[2 * NQ :], phi0, phid0)
+            # in units of m g bh / 10, like the residual: rows of similar size for IPOPT
+            scale = self.weight_n * self.body.height_m / 10.0
+            boxes.append((tau0 / scale, (moments[0] / scale, moments[1] / scale)))
+        rows: list[tuple[Any, float, float]] = []
+        for expr, bounds in boxes:
+            if bounds is None:
+                continue
+            for j in range(NJ):
+                lo, hi = float(bounds[0][j]), float(bounds[1][j])
+                if math.isfinite(lo) or math.isfinite(hi):
+                    rows.append((expr[j], lo, hi))
+        return rows
+
+    def active_toe_off_bounds(self, solution: CollocationSolution, tol: float = 1e-4) -> list[str]:
+        """The toe-off box bounds (angles and rates) a solution's initial state sits on,
+        e.g. ``"left knee rate (upper)"``: where the boundary point's optimum would move
+        if the measured state allowed it."""
+        state = self.formulation.toe_off
+        x0 = np.asarray(solution.x[0], dtype=float)
+        q0, qd0 = np.asarray(x0[:NQ], dtype=float), np.asarray(x0[NQ : 2 * NQ], dtype=float)
+        found: list[str] = []
+        for what, values, bounds in (
+            ("angle", JOINT_MATRIX @ q0 + JOINT_OFFSET, state.angle_bounds()),
+            ("rate", JOINT_MATRIX @ qd0, state.rate_bounds()),
+        ):
+            if bounds is None:
+                continue
+            for j in Joint:
+                for side, bound in (("lower", bounds[0][j]), ("upper", bounds[1][j])):
+                    if math.isfinite(bound) and abs(values[j] - bound) <= tol * max(
+                        1.0, abs(bound)
+                    ):
+                        found.append(f"{j.name.lower().replace('_', ' ')} {what} ({side})")
+        return found
+
     def joint_speed_limits_rad_s(self) -> FloatArray:
         """Joint speed limits (6,): the formulation's, else the actuators' own."""
         v = self.formulation.max_joint_speed_rad_s
@@ -544,7 +619,7 @@ class FSRProblem:
         """A rough swing from the toe-off posture leaning so that the COM is at ``x_nd``."""
         form = self.formulation
         T = duration_s or 0.5 * sum(form.duration_bounds_s)
-        ref = np.asarray(form.initial_posture.joint_angles_rad)
+        ref = np.asarray(form.toe_off.joint_angles_rad)
         q_start = self._posture_at(ref, x_nd, swing_toe_down=True)
         end_joints = np.array(ref)
         end_joints[Joint.RIGHT_HIP], end_joints[Joint.LEFT_HIP] = (

@@ -282,7 +282,7 @@ def reachable_range_nd(problem: FSRProblem) -> tuple[float, float]:
     pts = problem.dynamics.points(q=q, qd=ca.DM.zeros(NQ), base=ca.DM.zeros(6))
     x_nd = pts["com_minus_toe_lab"][0] / problem.body.foot_length_m
     phi = ca.mtimes(ca.DM(JOINT_MATRIX), q) + ca.DM(JOINT_OFFSET)
-    jlo, jhi = problem.formulation.initial_posture.bounds()
+    jlo, jhi = problem.formulation.toe_off.angle_bounds()
     rlo, rhi = problem.actuators.range_of_motion_rad()
     g = ca.vertcat(phi, pts["heel_toe_bos"][1, 3], pts["heel_toe_bos"][1, 2])
     lbg = np.concatenate([np.maximum(jlo, rlo), [0.0, 0.0]])
@@ -372,6 +372,9 @@ def _solve_point(
             note = f" (the neighbour's start, resumed after {cap} iterations)"
     if solution is not None:
         report = nlp.constraint_report(solution)
+        on_bounds = problem.active_toe_off_bounds(solution)
+        if on_bounds:
+            note += f"; on the toe-off bounds: {', '.join(on_bounds)}"
         return (
             FSRPoint(
                 x_nd=x_nd,
