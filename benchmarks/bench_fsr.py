@@ -31,9 +31,41 @@ def _thesis(limit: str, x: np.ndarray) -> np.ndarray:
     return np.asarray(poly.value(x), dtype=float)
 
 
+GOAL_POSITIONS_ND = (-2.0, -1.5, -1.0)
+
+
+def _goal_distances(result: object) -> dict[object, float]:
+    """Largest distance of each limit from its published band at GOAL_POSITIONS_ND."""
+    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.tables import published_limits
+
+    yang = {
+        round(p.x_nd, 2): p.v_nd
+        for p in published_limits()
+        if p.source.startswith("Yang") and p.limit == "lower"
+    }
+    out: dict[object, float] = {}
+    for limit in Limit:
+        x, v = result.solved(limit)  # type: ignore[attr-defined]
+        worst = 0.0
+        for x0 in GOAL_POSITIONS_ND:
+            near = np.isclose(x, x0)
+            if not near.any():
+                worst = float("inf")
+                continue
+            value = float(v[near][0])
+            thesis = float(_thesis(limit.value, np.array([x0]))[0])
+            lo, hi = thesis, thesis
+            if limit is Limit.LOWER:
+                lo, hi = min(thesis, yang[round(x0, 2)]), max(thesis, yang[round(x0, 2)])
+            worst = max(worst, lo - value, value - hi, 0.0)
+        out[limit] = worst
+    return out
+
+
 def run() -> list[Result]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, Limit
+    from gaitfsr.fsr.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
     from gaitfsr.fsr.region import (
         DEFAULT_N_INTERVALS,
         DEFAULT_POSITIONS_ND,
@@ -47,10 +79,15 @@ def run() -> list[Result]:
     from gaitfsr.report.fsr_figure import fsr_figure
 
     body = winter()
+    OUT.mkdir(exist_ok=True)
+    # the literal reading first: the reference the default's cost is measured against
+    literal = compute_fsr(body, NO_PERTURBATION, DEFAULT_POSITIONS_ND, formulation=THESIS_LITERAL)
+    literal.write_json(OUT / "fsr_unperturbed_literal.json")
+    literal_cpus = [p.cpu_time_s for p in literal.points if p.status is PointStatus.SOLVED]
+    literal_median_cpu_s = float(np.median(literal_cpus)) if literal_cpus else float("inf")
     t0, c0 = time.perf_counter(), time.process_time()
     result = compute_fsr(body, NO_PERTURBATION, DEFAULT_POSITIONS_ND)
     region_s, region_cpu_s = time.perf_counter() - t0, time.process_time() - c0
-    OUT.mkdir(exist_ok=True)
     result.write_json(OUT / "fsr_unperturbed.json")
     fsr_figure(result, path=OUT / "fsr_unperturbed.png")
     times = [p.solve_time_s for p in result.points if p.status is PointStatus.SOLVED]
@@ -63,13 +100,9 @@ def run() -> list[Result]:
     solve_cpu_s = sum(p.cpu_time_s for p in result.points)
     ms_per_iteration = 1e3 * solve_cpu_s / iterations if iterations else float("inf")
 
-    # thesis comparison over x_nd in [-2, -1] (solved points there)
-    dev: dict[Limit, float] = {}
-    for limit in Limit:
-        x, v = result.solved(limit)
-        inside = (x >= -2.0 - 1e-9) & (x <= -1.0 + 1e-9)
-        ref = _thesis(limit.value, x[inside])
-        dev[limit] = float(np.max(np.abs(v[inside] - ref))) if inside.any() else float("inf")
+    # issue 14's goals at x_nd = -2, -1.5, -1: the lower limit within 0.05 of the range
+    # the thesis and Yang et al. 2008 span, the upper within 0.07 of the thesis's
+    dev = _goal_distances(result)
 
     # mesh refinement at x_nd = -1.25: N and 2N, the finer warm-started from the coarser
     form = FSRFormulation()
@@ -95,8 +128,29 @@ def run() -> list[Result]:
         Result(
             f"fsr: |dv_nd| N={DEFAULT_N_INTERVALS} -> 2N at x=-1.25", mesh_change, "", 0.005, False
         ),
-        Result("fsr: max |lower - thesis| on [-2, -1]", dev[Limit.LOWER], "v_nd", 0.05, False),
-        Result("fsr: max |upper - thesis| on [-2, -1]", dev[Limit.UPPER], "v_nd", 0.07, False),
+        Result(
+            "fsr: median CPU time per point, default vs thesis-literal",
+            median_cpu_s,
+            "s",
+            1.2 * literal_median_cpu_s,
+            False,
+            reference=literal_median_cpu_s,
+            reference_name="thesis-literal",
+        ),
+        Result(
+            "fsr: lower limit, distance from thesis..Yang at x=-2,-1.5,-1",
+            dev[Limit.LOWER],
+            "v_nd",
+            0.05,
+            False,
+        ),
+        Result(
+            "fsr: upper limit, distance from thesis at x=-2,-1.5,-1",
+            dev[Limit.UPPER],
+            "v_nd",
+            0.07,
+            False,
+        ),
         Result(
             "fsr: points solved",
             float(result.n_solved),
