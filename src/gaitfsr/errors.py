@@ -34,6 +34,12 @@ class ComputationError(GaitfsrError, RuntimeError):
     exit_code = EXIT_COMPUTATION_FAILED
 
 
+class InputWarning(UserWarning):
+    """Input that was read by believing one part of a file over another that disagrees
+    (e.g. a C3D header against its parameter section); the message names the file,
+    what was believed and why."""
+
+
 class SolverError(ComputationError):
     """An optimizer or integrator failed; the message carries the solver's own words."""
 

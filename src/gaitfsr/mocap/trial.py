@@ -6,7 +6,9 @@ Arrays are time-first: ``(n_frames,)`` or ``(n_frames, 3)``. Missing marker samp
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -73,6 +75,9 @@ class Trial:
     #: Analog channels by label (as scaled by the file), sampled at ``analog_rate_hz``.
     analogs: dict[str, FloatArray] = field(default_factory=dict)
     analog_rate_hz: float | None = None
+    #: What the reader believed where the file disagreed with itself (one line each, naming
+    #: the file); also issued as :class:`~gaitfsr.errors.InputWarning`.
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = self.time_s.shape[0]
@@ -96,3 +101,17 @@ class Trial:
                 f"{self.path}: marker {name!r} not found; the file has: {available}. "
                 "Map your labels with --markers FILE (see docs/markersets.md)"
             ) from None
+
+
+def check_trial_file(path: str | os.PathLike[str]) -> None:
+    """InputError unless ``path`` is an existing regular file (a folder is named as one)."""
+    p, name = Path(path), str(path)
+    if p.is_dir():
+        raise InputError(
+            f"{name}: is a folder, not a trial file; give one C3D or TRC file "
+            "(`gaitfsr assess` also takes a folder of trials)"
+        )
+    if not p.exists():
+        raise InputError(f"{name}: no such file; check the path")
+    if not p.is_file():
+        raise InputError(f"{name}: not a regular file; give a C3D or TRC file")
