@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitfsr.errors import InputError
+from gaitfsr.errors import InputError, InputWarning
 from gaitfsr.mocap.c3d import Backend, Isolation, check_c3d_structure, read_trial
 
 pytestmark = pytest.mark.realdata
@@ -188,3 +189,124 @@ def test_unit_mix_ups_are_named(shared_data: Path, tmp_path: Path, edit: str, ma
 
         trial = read_trial(path, subject=Subject(height_m=1.505, mass_kg=47.5))
         assert trial.subject.height_m == 1.505
+
+
+# --------------------------------------------------------------------------- frame range
+# The header's frame range, POINT:FRAMES, Vicon's TRIAL range and the data section's length
+# all say how many frames there are, and the first frame sets the clock of EVENT:TIMES.
+
+PLUG_IN = "overground/PlugInC3D.c3d"  # 281 frames at 60 Hz, TRIAL 1..281, 8 events
+
+
+def _same_trial(a: object, b: object) -> None:
+    from gaitfsr.mocap.trial import Trial
+
+    assert isinstance(a, Trial) and isinstance(b, Trial)
+    assert a.n_frames == b.n_frames and a.rate_hz == b.rate_hz
+    np.testing.assert_array_equal(a.time_s, b.time_s)
+    assert a.markers.keys() == b.markers.keys()
+    for k in a.markers:
+        np.testing.assert_array_equal(a.markers[k], b.markers[k])
+    assert a.events == b.events
+
+
+@pytest.mark.parametrize("no_trial", [False, True])
+def test_a_stale_header_last_frame_is_outvoted_with_a_warning(
+    shared_data: Path, edit_c3d: Callable[..., Path], no_trial: bool
+) -> None:
+    original = read_trial(shared_data / PLUG_IN)
+    path = edit_c3d(PLUG_IN, last=100, no_trial=no_trial)
+    with pytest.warns(InputWarning, match=r"frame counts disagree .*header 1\.\.100 = 100"):
+        trial = read_trial(path)
+    _same_trial(trial, original)
+    assert len(trial.notes) == 1 and str(path) in trial.notes[0]
+    assert "read 281 frames, the count of POINT:FRAMES" in trial.notes[0]
+    if no_trial:  # the header is the only source of the first frame, and the note says so
+        assert "first frame 1 from the header, the only one given" in trial.notes[0]
+    with pytest.warns(InputWarning):  # ezc3d believes POINT:FRAMES too: the same trial
+        _same_trial(read_trial(path, backend=Backend.EZC3D), original)
+
+
+@pytest.mark.filterwarnings("ignore::gaitfsr.errors.InputWarning")  # those not matched
+@pytest.mark.parametrize(("first", "last"), [(60000, 281), (0, 0), (200, 281)])
+def test_a_header_first_frame_that_is_not_the_data_s(
+    shared_data: Path, edit_c3d: Callable[..., Path], first: int, last: int
+) -> None:
+    original = read_trial(shared_data / PLUG_IN)
+    with pytest.warns(InputWarning, match="first frame 1 from TRIAL:ACTUAL_START_FIELD"):
+        trial = read_trial(edit_c3d(PLUG_IN, first=first, last=last))
+    _same_trial(trial, original)  # same clock: the events are where they were
+    # without a TRIAL range nothing says where the data start
+    path = edit_c3d(PLUG_IN, first=first, last=last, no_trial=True)
+    if first == 200:  # a range that is not the data's but could be the clock's
+        with pytest.warns(InputWarning, match="first frame 200 from the header"):
+            read_trial(path)
+        return
+    with pytest.raises(InputError, match=r"first frame of the 281 cannot be told") as info:
+        read_trial(path)
+    assert str(path) in str(info.value) and f"header {first}..{last}" in str(info.value)
+    assert "1 frames" not in str(info.value)
+
+
+def test_point_frames_outvoted_by_the_header_and_the_data(
+    shared_data: Path, edit_c3d: Callable[..., Path]
+) -> None:
+    original = read_trial(shared_data / PLUG_IN)
+    for frames in (100, 500, 0):
+        path = edit_c3d(PLUG_IN, frames=frames)
+        with pytest.warns(InputWarning, match=rf"POINT:FRAMES {frames}, header 1\.\.281 = 281"):
+            _same_trial(read_trial(path), original)
+    # ezc3d reads POINT:FRAMES' 100 frames: refused rather than a different trial
+    with pytest.raises(InputError, match="ezc3d read 100 frames"):
+        read_trial(edit_c3d(PLUG_IN, frames=100), backend=Backend.EZC3D)
+
+
+def test_frame_counts_the_data_cannot_settle_are_an_error(edit_c3d: Callable[..., Path]) -> None:
+    path = edit_c3d(PLUG_IN, last=100, frames=200, no_trial=True)
+    with pytest.raises(
+        InputError,
+        match=r"frame counts disagree \(POINT:FRAMES 200, header 1\.\.100 = 100, data section "
+        r"281\) and the data section settles none",
+    ):
+        read_trial(path)
+    # header and POINT:FRAMES agree on 100, the data hold 281: the declared 100 are read
+    with pytest.warns(InputWarning, match=r"data section holds more frames than declared"):
+        trial = read_trial(edit_c3d(PLUG_IN, last=100, frames=100, no_trial=True))
+    assert trial.n_frames == 100
+
+
+def test_header_and_trial_ranges_of_the_same_length_but_different_starts(
+    edit_c3d: Callable[..., Path],
+) -> None:
+    with pytest.raises(InputError, match=r"header 5\.\.285, TRIAL 1\.\.281"):
+        read_trial(edit_c3d(PLUG_IN, first=5, last=285))
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({"point_rate": 120.0}, r"header's frame rate is 60 Hz but POINT:RATE says 120 Hz"),
+        ({"header_rate": 120.0, "point_rate": 120.0}, r"give 2400 Hz analog, ANALOG:RATE says"),
+    ],
+)
+def test_rates_that_disagree_are_an_error(
+    edit_c3d: Callable[..., Path], fields: dict[str, float], match: str
+) -> None:
+    with pytest.raises(InputError, match=match):
+        read_trial(edit_c3d(PLUG_IN, **fields))
+
+
+def test_events_on_another_clock_are_ignored_with_a_warning(
+    edit_c3d: Callable[..., Path],
+) -> None:
+    # a consistent range 1001..1281 without TRIAL: the data start at 16.7 s, the events
+    # (1.1-3.1 s) were recorded on another clock
+    path = edit_c3d(PLUG_IN, first=1001, last=1281, no_trial=True)
+    with pytest.warns(InputWarning, match=r"none of the file's 8 events .* were ignored"):
+        trial = read_trial(path)
+    assert trial.events == () and trial.time_s[0] == pytest.approx(1000 / 60)
+
+
+def test_a_folder_given_as_a_trial(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"is a folder, not a trial file"):
+        read_trial(tmp_path)

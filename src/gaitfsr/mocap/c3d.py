@@ -48,15 +48,14 @@ import sys
 import warnings
 from collections.abc import Mapping
 from enum import Enum
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.errors import InputError
+from gaitfsr.errors import InputError, InputWarning
 from gaitfsr.mocap.c3d_format import C3DLayout, check_c3d_structure, read_c3d_arrays
-from gaitfsr.mocap.trial import Event, ForcePlate, Subject, Trial
+from gaitfsr.mocap.trial import Event, ForcePlate, Subject, Trial, check_trial_file
 
 __all__ = [
     "Backend",
@@ -392,8 +391,7 @@ def read_trial(
     Every failure is an :class:`InputError` naming the file; see the module docstring.
     """
     p = str(path)
-    if not Path(p).is_file():
-        raise InputError(f"{p}: no such file; check the path")
+    check_trial_file(p)
     if p.lower().endswith(".trc"):
         from gaitfsr.mocap.trc import read_trc
 
@@ -423,8 +421,15 @@ def read_trial(
     residuals = raw["residuals"]  # (1, n_points, n_frames)
     n_frames = points.shape[2] if points.ndim == 3 else 0
     rate = float(raw["point_rate"]) or layout.point_rate_hz
+    if n_frames != layout.n_frames:  # only ezc3d can differ: it believes POINT:FRAMES
+        raise InputError(
+            f"{p}: ezc3d read {n_frames} frames (POINT:FRAMES) but the file's header and data "
+            f"hold {layout.n_frames}; re-export the file, or read it with the numpy backend "
+            "(and force_plates=False for plate types 1 and 3)"
+        )
     if n_frames < 2:
-        raise InputError(f"{p}: the file has {n_frames} frames of marker data; need >= 2")
+        frames = "1 frame" if n_frames == 1 else f"{n_frames} frames"
+        raise InputError(f"{p}: the file has {frames} of marker data; need >= 2")
     if len(labels) < points.shape[1]:
         labels += [f"*{k}" for k in range(len(labels), points.shape[1])]
     scale = _unit_scale(p, point_group)
@@ -444,8 +449,8 @@ def read_trial(
         (outputs if _is_model_output(label) else markers)[label] = np.ascontiguousarray(xyz)
     if check_units:
         check_marker_scale(p, markers)
-    first_frame = int(raw["first_frame"])
-    time_s = (first_frame + np.arange(n_frames)) / rate
+    # the layout's first frame, not ezc3d's: the header alone may be wrong (c3d_format)
+    time_s = (layout.first_frame + np.arange(n_frames)) / rate
     subj = subject if subject is not None else _subject(p, params)
     analog_rate = float(raw["analog_rate"]) or layout.analog_rate_hz
     analogs = _analogs(params, raw["analogs"])
@@ -455,19 +460,47 @@ def read_trial(
         plates = _plates(p, raw["platforms"], time_s[0], analog_rate)
     else:
         plates = _plates_from_analogs(p, params, raw["analogs"], scale, time_s[0], analog_rate)
+    events, notes = _events_on_the_clock(p, _events(p, params), time_s, rate, layout.notes)
+    for note in notes:
+        warnings.warn(note, InputWarning, stacklevel=2)
     trial = Trial(
         path=p,
         time_s=time_s,
         markers=markers,
         rate_hz=rate,
         force_plates=plates,
-        events=_events(p, params),
+        events=events,
         subject=subj,
         points=outputs,
         analogs=analogs,
         analog_rate_hz=analog_rate if analogs else None,
+        notes=notes,
     )
     return trial
+
+
+def _events_on_the_clock(
+    path: str,
+    events: tuple[Event, ...],
+    time_s: FloatArray,
+    rate_hz: float,
+    notes: tuple[str, ...],
+) -> tuple[tuple[Event, ...], tuple[str, ...]]:
+    """The file's events, unless none lies in the recording: then its first frame or its
+    EVENT:TIMES are wrong, and events on another clock would misplace every step."""
+    if not events:
+        return events, notes
+    slack = 1.0 / rate_hz
+    inside = [time_s[0] - slack <= e.time_s <= time_s[-1] + slack for e in events]
+    if any(inside):
+        return events, notes
+    note = (
+        f"{path}: none of the file's {len(events)} events (EVENT:TIMES, "
+        f"{events[0].time_s:.3f}..{events[-1].time_s:.3f} s) lies in the recorded "
+        f"{time_s[0]:.3f}..{time_s[-1]:.3f} s (the first frame sets this clock): the file's "
+        "events were ignored"
+    )
+    return (), (*notes, note)
 
 
 def _analogs(params: Mapping[str, Mapping[str, Any]], data: FloatArray) -> dict[str, FloatArray]:

@@ -32,6 +32,11 @@ from gaitfsr.errors import InputError
 FloatArray = npt.NDArray[np.float64]
 
 _BLOCK = 512
+_U16_MAX = 65535
+
+#: Relative tolerance between the header's frame rate and POINT:RATE (float32 vs a rounded
+#: decimal differ by < 1e-7; 1e-4 is a 0.36 s drift over an hour).
+RATE_RTOL = 1e-4
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +55,8 @@ class C3DLayout:
     expected_size_bytes: int
     plate_types: tuple[int, ...] = ()
     point_scale: float = 1.0
+    #: What was believed where the header and the parameters disagree (one line each).
+    notes: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- structure
@@ -260,10 +267,13 @@ def _inspect(data: bytes, p: str) -> tuple[C3DLayout, _Reader, _Entries]:
             f"{p}: header says {n_points} points, POINT:USED says {int(used)}: the file "
             "is inconsistent; re-export it"
         )
-    n_frames = last - first + 1 if last >= first else 0
-    frames_param = _number(r, params, "POINT", "FRAMES")
-    if n_frames == 0 and frames_param:
-        n_frames = int(frames_param)
+    rate_param = _number(r, params, "POINT", "RATE")
+    if rate_param is not None and not math.isclose(rate_param, rate, rel_tol=RATE_RTOL):
+        # no third witness settles which is right, and ezc3d believes the parameter
+        raise InputError(
+            f"{p}: the C3D header's frame rate is {rate:g} Hz but POINT:RATE says "
+            f"{rate_param:g} Hz: the file is inconsistent; re-export it"
+        )
     n_analog = 0
     analog_rate = 0.0
     if n_analog_per_frame:
@@ -280,6 +290,13 @@ def _inspect(data: bytes, p: str) -> tuple[C3DLayout, _Reader, _Entries]:
                 f"{p}: header implies {n_analog} analog channels, ANALOG:USED says "
                 f"{int(a_used)}: the file is inconsistent; re-export it"
             )
+        a_rate = _number(r, params, "ANALOG", "RATE")
+        if a_rate is not None and not math.isclose(a_rate, analog_rate, rel_tol=RATE_RTOL):
+            raise InputError(
+                f"{p}: the C3D header's {rate:g} Hz x {n_analog_samples} samples per frame "
+                f"give {analog_rate:g} Hz analog, ANALOG:RATE says {a_rate:g} Hz: the file is "
+                "inconsistent; re-export it"
+            )
     if data_start < 2:
         raise InputError(f"{p}: C3D header data start block {data_start} is invalid (>= 2)")
     scale_param = _number(r, params, "POINT", "SCALE")
@@ -290,6 +307,8 @@ def _inspect(data: bytes, p: str) -> tuple[C3DLayout, _Reader, _Entries]:
     float_data = scale < 0
     word = 4 if float_data else 2
     frame_bytes = word * (4 * n_points + n_analog_per_frame)
+    data_bytes = len(data) - (data_start - 1) * _BLOCK
+    first_frame, n_frames, notes = _frame_range(r, params, first, last, frame_bytes, data_bytes)
     expected = (data_start - 1) * _BLOCK + n_frames * frame_bytes
     if expected > len(data):
         missing = expected - len(data)
@@ -304,7 +323,7 @@ def _inspect(data: bytes, p: str) -> tuple[C3DLayout, _Reader, _Entries]:
         n_points=n_points,
         n_analog_channels=n_analog,
         n_frames=n_frames,
-        first_frame=max(first - 1, 0),
+        first_frame=first_frame - 1,
         point_rate_hz=rate,
         analog_rate_hz=analog_rate,
         data_start_block=data_start,
@@ -312,8 +331,142 @@ def _inspect(data: bytes, p: str) -> tuple[C3DLayout, _Reader, _Entries]:
         expected_size_bytes=expected,
         plate_types=plate_types,
         point_scale=scale,
+        notes=notes,
     )
     return layout, r, params
+
+
+def _words(r: _Reader, params: _Entries, group: str, name: str) -> list[int] | None:
+    """An integer parameter's values as unsigned 16-bit words (None if absent or not int)."""
+    entry = params.get(group, {}).get(name)
+    if entry is None or entry[0] != 2:
+        return None
+    _, dims, off = entry
+    n = math.prod(dims) if dims else 1
+    return [r.u16(off + 2 * k, f"{group}:{name}") for k in range(n)]
+
+
+def _trial_fields(r: _Reader, params: _Entries) -> tuple[int, int] | None:
+    """Vicon's TRIAL:ACTUAL_START_FIELD/ACTUAL_END_FIELD (1-based frames, each two 16-bit
+    words, low word first), or None when absent or not a range."""
+    start = _words(r, params, "TRIAL", "ACTUAL_START_FIELD")
+    end = _words(r, params, "TRIAL", "ACTUAL_END_FIELD")
+    if not start or not end:
+        return None
+    first = start[0] + (start[1] << 16 if len(start) > 1 else 0)
+    last = end[0] + (end[1] << 16 if len(end) > 1 else 0)
+    return (first, last) if 1 <= first <= last else None
+
+
+def _frames_parameter(r: _Reader, params: _Entries, trial: tuple[int, int] | None) -> int | None:
+    """The frame count the parameters give (c3d.org, "Reading the frame count"):
+    POINT:FRAMES, unless it is 65535, when POINT:LONG_FRAMES or the TRIAL range holds it."""
+    frames = _number(r, params, "POINT", "FRAMES")
+    if frames is None or not math.isfinite(frames) or frames < 0:
+        return None
+    if frames == _U16_MAX:
+        long_frames = _number(r, params, "POINT", "LONG_FRAMES")
+        if long_frames is not None and math.isfinite(long_frames) and long_frames > 0:
+            return int(long_frames)
+        if trial is not None:
+            return trial[1] - trial[0] + 1
+    return int(frames)
+
+
+def _frame_range(
+    r: _Reader,
+    params: _Entries,
+    first_h: int,
+    last_h: int,
+    frame_bytes: int,
+    data_bytes: int,
+) -> tuple[int, int, tuple[str, ...]]:
+    """(first frame, 1-based; frame count; notes) from every witness the file has.
+
+    Frame count: POINT:FRAMES (c3d.org: the count; the header's words 4-5 are the raw
+    range and may be stale), the header's range, the TRIAL range and the data section's
+    length. When they disagree, the one count the data section holds is believed, with a
+    note; if none or several do, an InputError. First frame: the header's, or TRIAL's where
+    the header's range is not one or disagrees with it; an InputError when neither can be
+    told to start the data (EVENT:TIMES are absolute, so the first frame is their clock).
+    """
+    p = r.path
+    trial = _trial_fields(r, params)
+    header_ok = 1 <= first_h <= last_h
+    counts: dict[str, int] = {}  # witness -> frame count
+    n_param = _frames_parameter(r, params, trial)
+    if n_param is not None:
+        counts["POINT:FRAMES"] = n_param
+    if header_ok and not (last_h == _U16_MAX and n_param is not None and n_param >= last_h):
+        # (a header range ending at 65535 is the long-file convention, not a count)
+        counts[f"header {first_h}..{last_h}"] = last_h - first_h + 1
+    if trial is not None:
+        counts[f"TRIAL {trial[0]}..{trial[1]}"] = trial[1] - trial[0] + 1
+    if not counts:
+        raise InputError(
+            f"{p}: the C3D header's frame range {first_h}..{last_h} is not a range of frames "
+            "(numbered from 1) and no POINT:FRAMES gives the count: corrupt; re-export it"
+        )
+    held = max(data_bytes, 0) // frame_bytes if frame_bytes else None
+
+    def fits(n: int) -> bool:  # the data section holds n frames and at most a block of padding
+        return frame_bytes == 0 or 0 <= data_bytes - n * frame_bytes <= _BLOCK
+
+    said = ", ".join(f"{k} {v}" if k == "POINT:FRAMES" else f"{k} = {v}" for k, v in counts.items())
+    said += f", data section {held}" if held is not None else ""
+    notes: list[str] = []
+    values = set(counts.values())
+    if len(values) == 1:
+        n_frames = values.pop()
+        if not fits(n_frames) and held is not None and held > n_frames:
+            notes.append(
+                f"{p}: the C3D data section holds more frames than declared ({said}); read "
+                f"the {n_frames} declared"
+            )
+    else:
+        fitting = sorted(v for v in values if fits(v))
+        if len(fitting) > 1 and n_param in fitting:
+            fitting = [n_param]  # the padding admits several: c3d.org's count wins
+        if len(fitting) != 1:
+            raise InputError(
+                f"{p}: C3D frame counts disagree ({said}) and the data section settles "
+                "none: the file is inconsistent; re-export it"
+            )
+        n_frames = fitting[0]
+        believed = ", ".join(k.split(" ")[0] for k, v in counts.items() if v == n_frames)
+        notes.append(
+            f"{p}: C3D frame counts disagree ({said}); read {n_frames} frames, the count of "
+            f"{believed} and the data section"
+        )
+    if n_frames == 0:
+        return 1, 0, tuple(notes)  # no data: no clock to set (read_trial refuses it)
+    header_fits = header_ok and last_h - first_h + 1 == n_frames
+    trial_fits = trial is not None and trial[1] - trial[0] + 1 == n_frames
+    if header_ok and (trial is None or trial[0] == first_h):
+        first = first_h
+        if not header_fits and trial is None and notes:
+            notes[-1] += f"; first frame {first_h} from the header, the only one given"
+    elif trial is not None and trial_fits and not header_fits:
+        first = trial[0]
+        notes.append(
+            f"{p}: the C3D header's frame range {first_h}..{last_h} is not that of the "
+            f"{n_frames} frames; first frame {first} from TRIAL:ACTUAL_START_FIELD, whose "
+            "range is"
+        )
+    elif trial is not None and header_fits and not trial_fits:
+        first = first_h
+        notes.append(
+            f"{p}: TRIAL:ACTUAL_START_FIELD {trial[0]}..{trial[1]} is not the range of the "
+            f"{n_frames} frames; first frame {first_h} from the C3D header, whose range is"
+        )
+    else:
+        trial_said = f", TRIAL {trial[0]}..{trial[1]}" if trial else ", no TRIAL range"
+        raise InputError(
+            f"{p}: the first frame of the {n_frames} cannot be told (C3D header "
+            f"{first_h}..{last_h}{trial_said}; frames count from 1) and event times depend "
+            "on it: the file is inconsistent; re-export it"
+        )
+    return first, n_frames, tuple(notes)
 
 
 def _check_force_platform(
