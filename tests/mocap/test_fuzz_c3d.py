@@ -1,16 +1,23 @@
 """Bounded fuzzing of the C3D reader: corrupted bytes of a real file give a Trial or an
-InputError, never another exception and never a crash of this process."""
+InputError, never another exception and never a crash of this process; a header and
+parameters that disagree give the original trial (or one whose differences are noted)
+or an InputError, never silently other data."""
 
 from __future__ import annotations
 
+import math
+import warnings
+from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from gaitfsr.errors import InputError
+from gaitfsr.errors import InputError, InputWarning
 from gaitfsr.mocap.c3d import Backend, Isolation, check_c3d_structure, read_trial
+from gaitfsr.mocap.trial import Trial
 
 pytestmark = pytest.mark.realdata
 
@@ -53,6 +60,7 @@ def original(shared_data: Path) -> bytes:
     return (shared_data / SOURCE).read_bytes()
 
 
+@pytest.mark.filterwarnings("ignore::gaitfsr.errors.InputWarning")  # noted, not errors
 @settings(
     max_examples=120,
     deadline=None,
@@ -73,6 +81,7 @@ def test_corrupted_c3d_is_a_trial_or_an_input_error(
         assert trial.n_frames >= 2
 
 
+@pytest.mark.filterwarnings("ignore::gaitfsr.errors.InputWarning")  # noted, not errors
 @settings(
     max_examples=50,
     deadline=None,
@@ -104,3 +113,69 @@ def check_c3d_structure_bytes(data: bytes, tmp_path: Path) -> int:
     path = tmp_path / "whole.c3d"
     path.write_bytes(data)
     return check_c3d_structure(path).data_start_block
+
+
+# --------------------------------------------------------------------------- disagreements
+
+#: Frame numbers worth trying on a 281-frame file, and any other 16-bit word.
+FRAME_WORDS = st.one_of(
+    st.sampled_from([0, 1, 2, 100, 280, 281, 282, 1000, 60000, 65535]),
+    st.integers(min_value=0, max_value=65535),
+)
+RATES = st.sampled_from([60.0, 30.0, 59.0, 120.0, 0.0, -60.0, math.nan, math.inf, 1e7])
+
+
+@st.composite
+def disagreements(draw: st.DrawFn) -> tuple[bool, dict[str, float]]:
+    """(no_trial, fields): 1-3 of the frame-range witnesses changed (1 without the TRIAL
+    group, where two changes can shift the header's range consistently and nothing is left
+    to tell), and at most one rate."""
+    no_trial = draw(st.booleans())
+    names = ["first", "last", "frames"] + ([] if no_trial else ["trial_start", "trial_end"])
+    chosen = draw(
+        st.lists(st.sampled_from(names), min_size=1, max_size=1 if no_trial else 3, unique=True)
+    )
+    fields: dict[str, float] = {name: draw(FRAME_WORDS) for name in chosen}
+    if draw(st.booleans()):
+        fields[draw(st.sampled_from(["header_rate", "point_rate"]))] = draw(RATES)
+    return no_trial, fields
+
+
+@pytest.fixture(scope="module")
+def original_trial(shared_data: Path) -> Trial:
+    return read_trial(shared_data / SOURCE)
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+    database=None,
+)
+@given(case=disagreements())
+def test_header_and_parameters_that_disagree(
+    original_trial: Trial,
+    edit_c3d: Callable[..., Path],
+    case: tuple[bool, dict[str, float]],
+) -> None:
+    no_trial, fields = case
+    path = edit_c3d(SOURCE, no_trial=no_trial, **fields)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InputWarning)
+        try:
+            trial = read_trial(path)
+        except InputError as exc:
+            assert str(path) in str(exc)
+            event("InputError")
+            return
+    event("a trial with notes" if trial.notes else "the original trial")
+    assert [str(w.message) for w in caught if w.category is InputWarning] == list(trial.notes)
+    assert all(str(path) in note for note in trial.notes)
+    n = trial.n_frames
+    assert trial.rate_hz == original_trial.rate_hz and 2 <= n <= original_trial.n_frames
+    for name, xyz in trial.markers.items():  # the data are the file's, from its first frame
+        np.testing.assert_array_equal(xyz, original_trial.markers[name][:n])
+    if not trial.notes:  # nothing said: then nothing may differ
+        assert n == original_trial.n_frames
+        np.testing.assert_array_equal(trial.time_s, original_trial.time_s)
+        assert trial.events == original_trial.events

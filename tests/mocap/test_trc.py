@@ -118,10 +118,10 @@ def test_a_row_longer_than_declared_is_an_error_naming_it(small_trc: Path) -> No
     header, rows = _lines(small_trc)
     rows[9] = [*rows[9], "", ""]  # trailing empty cells are harmless
     read_trc(_rewrite(small_trc, header, rows))
-    rows[9] = rows[9][:2] + ["0"] + rows[9][2:]  # an extra column in one row
+    rows[9] = [*rows[9][:2], "0", *rows[9][2:]]  # an extra column in one row
     with pytest.raises(InputError, match=r"line 16 has 18 cells, more than the 17"):
         read_trc(_rewrite(small_trc, header, rows))
-    every = [r[:2] + ["0"] + r[2:] for r in _lines(small_trc)[1]]  # and in every row
+    every = [[*r[:2], "0", *r[2:]] for r in _lines(small_trc)[1]]  # and in every row
     with pytest.raises(InputError, match=r"line 7 has 18 cells"):
         read_trc(_rewrite(small_trc, header, every))
 
