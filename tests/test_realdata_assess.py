@@ -103,3 +103,49 @@ def test_cohort_of_the_recordings(shared_data: Path, tmp_path: Path) -> None:
     assert [r["status"] for r in rows] == ["ok"] * len(trials)
     assert all(r["M_L_avg"] for r in rows)
     assert result.files["correlations"].is_file() and result.files["figure"].is_file()
+
+
+def test_a_stale_c3d_header_range_gives_the_file_s_numbers_and_says_so(
+    shared_data: Path, tmp_path: Path, assessed: dict[str, AssessmentResult]
+) -> None:
+    """Issue 17, defect 3: the header's last frame set to 100 of 281 (POINT:FRAMES, TRIAL
+    and the data say 281) once gave M_L from 1 step, silently."""
+    import struct
+
+    data = bytearray((shared_data / "overground/PlugInC3D.c3d").read_bytes())
+    struct.pack_into("<H", data, 8, 100)  # header word 5: last frame (DEC: little-endian)
+    path = tmp_path / "last100.c3d"
+    path.write_bytes(bytes(data))
+    result = assess_trial(path, **BODY["PlugInC3D.c3d"])  # type: ignore[arg-type]
+    intact = assessed["PlugInC3D.c3d"].summary
+    assert result.summary["headline"] == intact["headline"]
+    assert result.summary["n_steps"] == intact["n_steps"]
+    assert any("frame counts disagree" in w for w in result.summary["warnings"])
+
+
+def test_a_trc_with_a_column_missing_in_every_row_is_refused(
+    shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 17, defect 2: three cells short in every row once gave a report (exit 0)
+    from markers read in their neighbours' columns."""
+    from gaitfsr.mocap.c3d import read_trial
+
+    trial = read_trial(shared_data / "treadmill/treadmill_events.c3d")
+    names = list(trial.markers)
+    lines = [
+        "PathFileType\t4\t(X/Y/Z)\tshort.trc",
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits",
+        f"100\t100\t{trial.n_frames}\t{len(names)}\tmm",
+        "Frame#\tTime\t" + "\t\t\t".join(names),
+        "\t\t" + "\t".join(f"X{k}\tY{k}\tZ{k}" for k in range(1, len(names) + 1)),
+        "",
+    ]
+    for i, t in enumerate(trial.time_s):
+        xyz = [f"{v * 1000:.3f}" if v == v else "" for n in names for v in trial.markers[n][i]]
+        lines.append("\t".join([str(i + 1), f"{t:.5f}", *xyz[3:]]))  # the first marker's cells lost
+    path = tmp_path / "short.trc"
+    path.write_text("\n".join(lines) + "\n")
+    code = main(["assess", str(path), "--height", "1.72", "--mass", "55.3", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"{path}: no data row has the {2 + 3 * len(names)} cells" in err

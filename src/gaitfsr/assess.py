@@ -28,11 +28,12 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+from warnings import catch_warnings, simplefilter
 
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.errors import ComputationError, InputError, require_in_range
+from gaitfsr.errors import ComputationError, InputError, InputWarning, require_in_range
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.jsonio import atomic_write_text, to_json
 from gaitfsr.measures.states import PerturbationCondition, StepStates
@@ -361,7 +362,9 @@ def _read(path: Path, height_m: float | None, mass_kg: float | None) -> tuple[Tr
     """Read the trial, then apply the flags over the file's subject metadata."""
     from gaitfsr.mocap.c3d import read_trial
 
-    trial = read_trial(path)
+    with catch_warnings():  # the reader's notes reach the summary's warnings instead
+        simplefilter("ignore", InputWarning)
+        trial = read_trial(path)
     height, mass, source = body_values(
         path, trial.subject.height_m, trial.subject.mass_kg, height_m, mass_kg
     )
@@ -621,7 +624,7 @@ def assess_trial(
         trial = relabel(trial, mset)
     stage("steps")
     foot_length = mset.foot_length_m if mset is not None else None
-    warnings: list[str] = []
+    warnings: list[str] = list(trial.notes)  # what the reader believed, and why
     try:
         states = step_states(
             trial, method=method, height_m=trial.subject.height_m, foot_length_m=foot_length
