@@ -33,7 +33,10 @@ What is read, and how it maps onto :class:`~gaitfsr.mocap.trial.Trial`:
 Robustness: ezc3d has crashed whole processes on malformed files (ezc3d issues #109,
 #352). :func:`check_c3d_structure` first walks the header and the parameter section in
 pure Python (record bounds, pointer chain, dimensions, the data size the parameters
-promise against the file's size). By default the data are then read with numpy
+promise against the file's size, the frame count and first frame from every witness the
+file has, rates against ``POINT:RATE``/``ANALOG:RATE``). Where it believed one part of the
+file over another, an :class:`~gaitfsr.errors.InputWarning` says which and why, and
+``Trial.notes`` keeps it. By default the data are then read with numpy
 (:mod:`gaitfsr.mocap.c3d_format`, :class:`Backend`), which cannot crash the process;
 when ezc3d is used it runs in a forked child process (:class:`Isolation`), so even a
 crash inside it is an :class:`InputError` naming the file.

@@ -236,7 +236,9 @@ def check_c3d_structure(path: str | os.PathLike[str]) -> C3DLayout:
 
     Raises :class:`InputError` naming the file and the broken part (truncated file, bad
     magic byte, processor type, a parameter record outside its section, a header that
-    disagrees with ``POINT:USED``/``ANALOG:USED``, data shorter than the parameters say).
+    disagrees with ``POINT:USED``/``ANALOG:USED``/``POINT:RATE``/``ANALOG:RATE``, frame
+    counts the data cannot settle, data shorter than the parameters say). The returned
+    layout's ``notes`` say what was believed where the frame range disagreed.
     """
     p = str(path)
     return _inspect(_read_bytes(p), p)[0]
