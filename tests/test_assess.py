@@ -379,7 +379,10 @@ def test_subject_fsr_is_solved_once_then_cached(
     assert sinusoid.amplitude == pytest.approx(0.025, rel=0.03)
     assert first.summary["fsr_source"]["choice"] == "subject"
     assert "subject FSR (collocation" in first.summary["fsr_source"]["limits"]
-    assert any("not the trial's measured toe-off postures" in w for w in first.summary["warnings"])
+    # the synthetic trial has foot plates only: its toe-off state cannot be measured
+    assert any("not a measured toe-off state" in w for w in first.summary["warnings"])
+    assert any("no Plug-in-Gait leg markers" in w for w in first.summary["warnings"])
+    assert "default toe-off box" in first.summary["fsr_source"]["toe_off"]["source"]
     assert len(list((tmp_path / "cache").glob("*.json"))) == 1
     second = assess_trial(trial, fsr="subject", strength="older-female")
     assert len(calls) == 1  # reused from the cache

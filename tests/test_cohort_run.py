@@ -321,3 +321,19 @@ def test_correlations_in_table4_layout(tmp_path: Path) -> None:
 
     pixels = mpimg.imread(result.files["figure"])
     assert pixels.shape[0] > 300 and pixels.shape[1] > 800 and pixels.std() > 0.05
+
+
+def test_a_record_made_with_other_settings_is_recomputed(study: Path, tmp_path: Path) -> None:
+    """``settings(row)`` (what the trial function computes with: FSR source, formulation,
+    toe-off state) is part of the record's fingerprint."""
+    rows = [r for r in read_manifest(study) if r.participant in ("p1", "p2")]
+    out = tmp_path / "out"
+
+    def settings(value: float):  # type: ignore[no-untyped-def]
+        return lambda row: {"formulation": {"friction_coefficient": value}, "who": row.key}
+
+    run_trials(rows, out, fake_assess, workers=1, settings=settings(0.8))
+    again = run_trials(rows, out, fake_assess, workers=1, settings=settings(0.8))
+    assert all(r.reused for r in again.records)
+    other = run_trials(rows, out, fake_assess, workers=1, settings=settings(0.6))
+    assert not any(r.reused for r in other.records)

@@ -9,7 +9,9 @@ Pipeline (thesis §3.4, §4.3-4.4):
    perturbation condition (``mocap/platform.py``) and validity;
 3. the FSR each step is tested against (:class:`FSRSpec`): the thesis's Table 2 model for
    the detected condition (its generic 1.8 m / 80 kg body), the subject's own FSR solved
-   by collocation, or precomputed limits from a folder;
+   by collocation (its swings starting from the toe-off state measured in the trial,
+   :class:`ToeOffChoice`, under the chosen formulation), or precomputed limits from a
+   folder;
 4. all measures (``measures/trial_measures.py``): Table 3 aggregates, b_min,avg,
    variability (or unavailable with the reason), FSR inclusion at toe-off;
 5. the three output files, written only into ``out_dir``.
@@ -23,6 +25,7 @@ import json
 import math
 import os
 import re
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -39,11 +42,13 @@ from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
 from gaitfsr.mocap.markersets import MarkerSet
-from gaitfsr.mocap.trial import Trial
+from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.perturbation import Perturbation
+from gaitfsr.model.toe_off import ToeOffState
 
 if TYPE_CHECKING:
     from gaitfsr.cohort_run import ManifestRow
+    from gaitfsr.fsr.problem import FSRFormulation
 
 #: File types ``assess`` reads (lower-case suffixes).
 TRIAL_SUFFIXES: tuple[str, ...] = (".c3d", ".trc")
@@ -94,6 +99,79 @@ class FSRSpec:
         if self.choice is FSRChoice.DIRECTORY:
             return f"folder {self.directory}"
         return str(self.choice.value)
+
+
+class ToeOffChoice(Enum):
+    """Where the subject FSR's toe-off state comes from (``--toe-off``)."""
+
+    #: measured in the assessed trial(s) (``mocap/toe_off_state.py``); the formulation's
+    #: default box when it cannot be (no leg markers, fewer than 3 toe-offs)
+    MEASURED = "measured"
+    #: the formulation's own default box
+    DEFAULT = "default"
+
+    @classmethod
+    def parse(cls, value: str | ToeOffChoice) -> ToeOffChoice:
+        if isinstance(value, ToeOffChoice):
+            return value
+        for member in cls:
+            if member.value == str(value).strip().lower():
+                return member
+        raise InputError(
+            f"--toe-off {value!r}: choose 'measured' (from the assessed trials) or 'default' "
+            "(the formulation's own toe-off box)"
+        )
+
+
+def load_formulation_spec(spec: str | Path | FSRFormulation | None) -> FSRFormulation:
+    """A formulation file's choices (``fsr/formulation_file.py``), the formulation given,
+    or the default one."""
+    from gaitfsr.fsr.problem import FSRFormulation
+
+    if spec is None:
+        return FSRFormulation()
+    if isinstance(spec, FSRFormulation):
+        return spec
+    from gaitfsr.fsr.formulation_file import load_formulation
+
+    return load_formulation(spec)
+
+
+def formulation_with_toe_off(
+    formulation: FSRFormulation, toe_off: ToeOffState | None
+) -> FSRFormulation:
+    """``formulation`` with its swings starting from ``toe_off`` (unchanged when None)."""
+    return formulation if toe_off is None else formulation.with_(toe_off=toe_off)
+
+
+def measure_trials_toe_off(
+    trials: Sequence[Trial], events: Sequence[Sequence[Event] | None] | None = None
+) -> tuple[ToeOffState | None, list[str]]:
+    """One participant's toe-off state over ``trials`` and the warnings it gave (why the
+    default box is kept, trials left out); never raises for a trial it cannot measure."""
+    from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ToeOffWarning)
+        try:
+            state = measure_toe_off_state(trials, events=events)
+        except InputError as exc:
+            names = ", ".join(Path(t.path).name for t in trials)
+            return None, [
+                f"toe-off state not measured in {names} ({exc}); the formulation's default "
+                "toe-off box is kept"
+            ]
+    notes = [str(w.message) for w in caught if issubclass(w.category, ToeOffWarning)]
+    return state, notes
+
+
+def measure_files_toe_off(paths: Sequence[str | Path]) -> tuple[ToeOffState | None, list[str]]:
+    """:func:`measure_trials_toe_off` over trial files (or folders of them), read as
+    ``assess`` reads them (``gaitfsr fsr compute --toe-off-from``)."""
+    from gaitfsr.mocap.c3d import read_trial
+
+    files = [f for p in paths for f in find_trials(p)]
+    return measure_trials_toe_off([read_trial(f) for f in files])
 
 
 def find_trials(path: str | Path) -> tuple[Path, ...]:
@@ -448,13 +526,20 @@ def platform_record(trial: Trial) -> PlatformRecord:
 
 
 def limits_resolver(
-    spec: FSRSpec, trial: Trial, platform: PlatformRecord, strength: str
+    spec: FSRSpec,
+    trial: Trial,
+    platform: PlatformRecord,
+    strength: str,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffState | None = None,
 ) -> tuple[Callable[[PerturbationCondition], FSRLimits], str]:
     """The FSR of a step's condition for the chosen source, and the source's name.
 
     ``thesis``: Table 2's model at each step's condition; a folder: the sweep results in
     it (``fsr/computed_source.py``) at each step's condition; ``subject``: the subject's
-    own FSR at the whole trial's condition (one collocation solve, cached).
+    own FSR at the whole trial's condition (one collocation solve, cached), under
+    ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
+    own toe-off box).
     """
     from gaitfsr.fsr.tables import TABLE2_SOURCE
     from gaitfsr.measures.trial_measures import limits_for_condition
@@ -462,7 +547,7 @@ def limits_resolver(
     if spec.choice is FSRChoice.SUBJECT:
         height, mass = trial.subject.height_m, trial.subject.mass_kg
         assert height is not None and mass is not None  # resolved by _read
-        fixed = subject_limits(height, mass, strength, platform.condition)
+        fixed = subject_limits(height, mass, strength, platform.condition, formulation, toe_off)
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
     cache: dict[PerturbationCondition, FSRLimits] = {}
@@ -477,8 +562,8 @@ def limits_resolver(
 
 #: Where ``--fsr subject`` keeps the FSRs it computed (override: $GAITFSR_CACHE_DIR).
 CACHE_ENV = "GAITFSR_CACHE_DIR"
-#: Bump when what a cached subject FSR means changes (grid, solver, fit).
-SUBJECT_FSR_VERSION = "subject-fsr-1"
+#: Bump when what a cached subject FSR means changes (grid, solver, fit, key layout).
+SUBJECT_FSR_VERSION = "subject-fsr-2"
 
 
 def _cache_dir() -> Path:
@@ -498,27 +583,48 @@ def _perturbation_of(condition: PerturbationCondition) -> Perturbation:
     return sum_of_sinusoids(parts) if parts else NO_PERTURBATION
 
 
+def subject_fsr_key(
+    body: dict[str, Any],
+    perturbation: Perturbation,
+    formulation: FSRFormulation,
+    toe_off: ToeOffState | None,
+) -> dict[str, Any]:
+    """What a cached subject FSR depends on: version, body, perturbation, every
+    modelling choice of the formulation, and the toe-off state its swings start from."""
+    return {
+        "version": SUBJECT_FSR_VERSION,
+        "body": body,
+        "perturbation": perturbation.to_dict(),
+        "formulation": formulation.to_dict(),
+        "toe_off": None if toe_off is None else toe_off.to_dict(),
+    }
+
+
 def subject_limits(
-    height_m: float, mass_kg: float, strength: str, condition: PerturbationCondition
+    height_m: float,
+    mass_kg: float,
+    strength: str,
+    condition: PerturbationCondition,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffState | None = None,
 ) -> FSRLimits:
     """The subject's own FSR (``--fsr subject``): collocation, fitted by Eq. 3.5, cached.
 
     The body is Winter's table scaled to the subject's height and mass with the given
     strength profile; the perturbation is the whole trial's detected condition (one FSR
-    for every step). Limitation, stated in the result's warnings: the toe-off posture box
-    is the solver's default (Winter's toe-off posture), not the trial's measured one.
-    A cached result is reused when body, perturbation, grid and version are unchanged.
+    for every step); ``formulation`` (default: ``FSRFormulation()``) holds the modelling
+    choices, and ``toe_off`` (a measured :class:`ToeOffState`) replaces its toe-off box;
+    None keeps the formulation's own, and the result's warnings say so. A cached result
+    is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
+    toe-off state) is unchanged.
     """
     from gaitfsr.fsr.limits import PolynomialLimit
     from gaitfsr.model.anthropometry import winter
 
     body = winter(height_m, mass_kg, strength)
     perturbation = _perturbation_of(condition)
-    key_data = {
-        "version": SUBJECT_FSR_VERSION,
-        "body": body.to_dict(),
-        "perturbation": perturbation.to_dict(),
-    }
+    effective = formulation_with_toe_off(load_formulation_spec(formulation), toe_off)
+    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off)
     key = hashlib.sha256(to_json(key_data).encode()).hexdigest()[:20]
     path = _cache_dir() / f"{key}.json"
     cached: dict[str, Any] | None = None
@@ -531,7 +637,7 @@ def subject_limits(
         from gaitfsr.fsr.problem import Limit
         from gaitfsr.fsr.region import compute_fsr
 
-        result = compute_fsr(body, perturbation)
+        result = compute_fsr(body, perturbation, formulation=effective)
         fits = {lim.value: result.fits.get(lim) for lim in (Limit.LOWER, Limit.UPPER)}
         missing = [name for name, fit in fits.items() if fit is None]
         if missing:
@@ -553,15 +659,30 @@ def subject_limits(
     up = [float(c) for c in cached["upper"]]
     lower = PolynomialLimit(lo[0], lo[1], lo[2], source=source)
     upper = PolynomialLimit(up[0], up[1], up[2], source=source)
+    note = (
+        "subject FSR: the formulation's default toe-off box, not a measured toe-off state"
+        if toe_off is None
+        else f"subject FSR: toe-off state {toe_off.source}"
+    )
     return FSRLimits(
         lower,
         upper,
         source,
         {"kind": condition.kind.value, "frequency_hz": condition.frequency_hz},
-        (
-            "subject FSR: toe-off postures from the solver's default box (Winter), not the "
-            "trial's measured toe-off postures",
-        ),
+        (note,),
+    )
+
+
+def steps_toe_offs(states: StepStates) -> tuple[Event, ...]:
+    """The toe-offs that start the steps (the swing foot's, glossary), as events."""
+    return tuple(
+        Event(
+            "left" if step.stance_side.value == "right" else "right",
+            "toe_off",
+            step.toe_off_time_s,
+            "step",
+        )
+        for step in states.steps
     )
 
 
@@ -575,14 +696,20 @@ def assess_trial(
     events: EventMethod | str = EventMethod.AUTO,
     strength: str = "young-male",
     progress: Callable[[str], None] | None = None,
+    formulation: str | Path | FSRFormulation | None = None,
+    toe_off: str | ToeOffChoice | ToeOffState = ToeOffChoice.MEASURED,
 ) -> AssessmentResult:
     """Assess one trial (see the module docstring); write the outputs when ``out_dir``.
 
     ``events``: how heel strikes and toe-offs are found (``mocap/events.py``; ``auto``
     uses force plates where they saw the event, kinematics elsewhere). ``strength``: the
     joint-strength profile of ``--fsr subject`` (Anderson et al. 2007 groups; the thesis's
-    generic body is young-male). ``progress`` is
-    called with the name of each stage as it starts.
+    generic body is young-male). ``formulation`` (``--fsr subject`` only): a formulation
+    file or an ``FSRFormulation``, default ``FSRFormulation()``. ``toe_off`` (``--fsr
+    subject`` only): ``measured`` (at the toe-offs that start this trial's steps),
+    ``default`` (the formulation's own box), or a :class:`ToeOffState` measured elsewhere
+    (the cohort's per-participant state). ``progress`` is called with the name of each
+    stage as it starts.
     Raises :class:`InputError` for a bad path, missing height/mass, unknown markers or
     FSR folder; :class:`ComputationError` when a computation cannot be done.
     """
@@ -601,6 +728,13 @@ def assess_trial(
     trial_path = trials[0]
     spec = FSRSpec.parse(fsr)
     method = EventMethod.parse(events)
+    toe_off_choice = toe_off if isinstance(toe_off, ToeOffState) else ToeOffChoice.parse(toe_off)
+    if formulation is not None and spec.choice is not FSRChoice.SUBJECT:
+        raise InputError(
+            f"--formulation applies to the subject's own FSR (--fsr subject); --fsr "
+            f"{spec.label} uses precomputed limits"
+        )
+    form = load_formulation_spec(formulation) if spec.choice is FSRChoice.SUBJECT else None
     for value, rng, name in (
         (height_m, HEIGHT_RANGE_M, "--height (m)"),
         (mass_kg, MASS_RANGE_KG, "--mass (kg)"),
@@ -642,7 +776,14 @@ def assess_trial(
         )
     platform = platform_record(trial)
     stage("measures")
-    limits_of, source_name = limits_resolver(spec, trial, platform, strength)
+    state: ToeOffState | None = None
+    if spec.choice is FSRChoice.SUBJECT:
+        if isinstance(toe_off_choice, ToeOffState):
+            state = toe_off_choice
+        elif toe_off_choice is ToeOffChoice.MEASURED:
+            state, notes = measure_trials_toe_off([trial], events=[steps_toe_offs(states)])
+            warnings.extend(notes)
+    limits_of, source_name = limits_resolver(spec, trial, platform, strength, form, state)
     measures = compute_trial_measures(states, limits=limits_of)
     measures = replace(measures, fsr_source=source_name)
     if platform.note:
@@ -662,6 +803,12 @@ def assess_trial(
         "per_step": _condition_counts(states),
     }
     summary = build_summary(trial_path, subject, states, measures, spec, perturbation, warnings)
+    if spec.choice is FSRChoice.SUBJECT:
+        summary["fsr_source"]["toe_off"] = (
+            state.to_dict()
+            if state is not None
+            else {"source": "the formulation's default toe-off box"}
+        )
     rows = step_rows(states, measures)
     files: dict[str, Path] = {}
     if target is not None:
@@ -703,13 +850,32 @@ def write_assessment_report(
     return write_report(assessment_report(summary, rows, figures, notes), path)
 
 
-def assess_for_cohort(row: ManifestRow, trial_dir: Path, fsr: FSRSpec) -> dict[str, Any]:
+def assess_for_cohort(
+    row: ManifestRow,
+    trial_dir: Path,
+    fsr: FSRSpec,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffChoice = ToeOffChoice.MEASURED,
+    toe_off_states: Mapping[str, ToeOffState | None] | None = None,
+) -> dict[str, Any]:
     """The cohort runner's per-trial function: assess into ``trial_dir``, return scalars.
 
     Module-level (picklable) so worker processes can run it; the returned values are the
-    summary's flat ``cohort_values`` (one column each in cohort.csv).
+    summary's flat ``cohort_values`` (one column each in cohort.csv). ``toe_off_states``:
+    each participant's pooled toe-off state (None: the default box), used when ``toe_off``
+    is ``measured``; a participant not in it is measured from this trial alone.
     """
+    choice: ToeOffChoice | ToeOffState = toe_off
+    if toe_off is ToeOffChoice.MEASURED and toe_off_states and row.participant in toe_off_states:
+        pooled = toe_off_states[row.participant]
+        choice = pooled if pooled is not None else ToeOffChoice.DEFAULT
     result = assess_trial(
-        row.trial, height_m=row.height_m, mass_kg=row.mass_kg, fsr=fsr, out_dir=trial_dir
+        row.trial,
+        height_m=row.height_m,
+        mass_kg=row.mass_kg,
+        fsr=fsr,
+        out_dir=trial_dir,
+        formulation=formulation if fsr.choice is FSRChoice.SUBJECT else None,
+        toe_off=choice,
     )
     return dict(result.summary.get("cohort_values", {}))

@@ -256,7 +256,22 @@ def record_path(out_dir: Path, row: ManifestRow) -> Path:
     return out_dir / "trials" / row.key / "record.json"
 
 
-def _load_saved(out_dir: Path, row: ManifestRow) -> TrialRecord | None:
+#: What else a saved record must match to be reused: the settings it was made with
+#: (FSR source, formulation, toe-off state), as JSON-ready values per row.
+Settings = Callable[["ManifestRow"], Mapping[str, Any]]
+
+
+def _fingerprint(row: ManifestRow, settings: Settings | None) -> dict[str, Any]:
+    out = row.fingerprint()
+    if settings is not None:
+        # through JSON, so a saved record's settings compare equal to a fresh one's
+        out["settings"] = json.loads(json.dumps(settings(row), default=str))
+    return out
+
+
+def _load_saved(
+    out_dir: Path, row: ManifestRow, settings: Settings | None = None
+) -> TrialRecord | None:
     path = record_path(out_dir, row)
     try:
         saved = json.loads(path.read_text(encoding="utf-8"))
@@ -264,17 +279,17 @@ def _load_saved(out_dir: Path, row: ManifestRow) -> TrialRecord | None:
         return None
     if saved.get("schema") != RECORD_SCHEMA or saved.get("status") != TrialStatus.OK.value:
         return None
-    if saved.get("fingerprint") != row.fingerprint():
+    if saved.get("fingerprint") != _fingerprint(row, settings):
         return None
     return TrialRecord(row, TrialStatus.OK, values=saved.get("values", {}), reused=True)
 
 
-def _save(out_dir: Path, record: TrialRecord) -> None:
+def _save(out_dir: Path, record: TrialRecord, settings: Settings | None = None) -> None:
     path = record_path(out_dir, record.row)
     payload = {
         "schema": RECORD_SCHEMA,
         "status": record.status.value,
-        "fingerprint": record.row.fingerprint(),
+        "fingerprint": _fingerprint(record.row, settings),
         "values": dict(record.values),
         "error": record.error,
         "exit_code": record.exit_code,
@@ -314,12 +329,14 @@ def run_trials(
     workers: int | None = None,
     on_done: Callable[[TrialRecord], None] | None = None,
     resume: bool = True,
+    settings: Settings | None = None,
 ) -> CohortRun:
     """Run ``fn`` on every trial, ``workers`` processes at a time; see the module docstring.
 
     ``on_done`` is called in this process after each trial (for a progress bar), reused
     ones included. ``workers=1`` runs in this process (no pool), which is also the
-    reference for the speed-up benchmark.
+    reference for the speed-up benchmark. ``settings(row)``: what ``fn`` computes with
+    for that row (JSON-ready); a saved record made with other settings is recomputed.
     """
     todo = list(rows)
     out = Path(out_dir)
@@ -331,14 +348,14 @@ def run_trials(
 
     def finish(record: TrialRecord) -> None:
         if not record.reused:
-            _save(out, record)
+            _save(out, record, settings)
         results[record.row.key] = record
         if on_done is not None:
             on_done(record)
 
     pending: list[ManifestRow] = []
     for row in todo:
-        saved = _load_saved(out, row) if resume else None
+        saved = _load_saved(out, row, settings) if resume else None
         if saved is not None:
             finish(saved)
         else:
@@ -521,26 +538,31 @@ def run_cohort(
     fn: TrialFunction | None = None,
     on_start: Callable[[int], None] | None = None,
     on_done: Callable[[TrialRecord], None] | None = None,
+    formulation: str | Path | None = None,
+    toe_off: str = "measured",
 ) -> CohortResult:
     """``gaitfsr cohort``: validate the manifest, assess every trial, write the tables.
 
     ``fn`` defaults to :func:`gaitfsr.assess.assess_for_cohort` with the given ``fsr``.
+    With ``fsr="subject"``: ``formulation`` (a formulation file) holds the modelling
+    choices, and ``toe_off="measured"`` measures each participant's toe-off state once,
+    pooled over all of that participant's trials (``default``: the formulation's box).
+    A saved trial record is reused only if made with the same settings.
     """
     rows = read_manifest(manifest)
+    notes: list[str] = []
+    settings: Settings | None = None
     if fn is None:
-        from functools import partial
-
-        from gaitfsr.assess import FSRSpec, assess_for_cohort
-
-        fn = partial(assess_for_cohort, fsr=FSRSpec.parse(fsr))
+        fn, settings = _assess_function(rows, fsr, formulation, toe_off, notes)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} exists and is not a folder")
     if on_start is not None:
         on_start(len(rows))
-    run = run_trials(rows, out, fn, workers=workers, on_done=on_done, resume=resume)
+    run = run_trials(
+        rows, out, fn, workers=workers, on_done=on_done, resume=resume, settings=settings
+    )
     files: dict[str, Path] = {"cohort": write_cohort_csv(run, out / COHORT_CSV)}
-    notes: list[str] = []
     records = participant_records(run)
     if records:
         files["figure"] = write_cohort_figure(records, out / FIGURE_PNG)
@@ -559,6 +581,69 @@ def run_cohort(
                 "with both measures in a condition"
             )
     return CohortResult(run, files, tuple(notes))
+
+
+def _assess_function(
+    rows: Sequence[ManifestRow],
+    fsr: str,
+    formulation: str | Path | None,
+    toe_off: str,
+    notes: list[str],
+) -> tuple[TrialFunction, Settings]:
+    """The real pipeline's per-trial function and the settings its records depend on;
+    ``notes`` gets the toe-off measurement's warnings."""
+    from functools import partial
+
+    from gaitfsr.assess import (
+        FSRChoice,
+        FSRSpec,
+        ToeOffChoice,
+        assess_for_cohort,
+        load_formulation_spec,
+        measure_trials_toe_off,
+    )
+    from gaitfsr.mocap.c3d import read_trial
+
+    spec = FSRSpec.parse(fsr)
+    choice = ToeOffChoice.parse(toe_off)
+    subject = spec.choice is FSRChoice.SUBJECT
+    if formulation is not None and not subject:
+        raise InputError(
+            f"--formulation applies to the subjects' own FSRs (--fsr subject); --fsr "
+            f"{spec.label} uses precomputed limits"
+        )
+    form = load_formulation_spec(formulation) if subject else None
+    states: dict[str, Any] = {}
+    if subject and choice is ToeOffChoice.MEASURED:
+        by_participant: dict[str, list[ManifestRow]] = {}
+        for row in rows:
+            by_participant.setdefault(row.participant, []).append(row)
+        for participant, own in by_participant.items():
+            try:
+                trials = [read_trial(r.trial) for r in own]
+            except InputError as exc:  # the trial's own assessment reports it
+                notes.append(f"{participant}: toe-off state not measured ({exc})")
+                continue
+            states[participant], warnings = measure_trials_toe_off(trials)
+            notes.extend(f"{participant}: {w}" for w in warnings)
+    fn = partial(
+        assess_for_cohort,
+        fsr=spec,
+        formulation=form,
+        toe_off=choice,
+        toe_off_states=states,
+    )
+
+    def settings(row: ManifestRow) -> dict[str, Any]:
+        state = states.get(row.participant)
+        return {
+            "fsr": spec.label,
+            "formulation": None if form is None else form.to_dict(),
+            "toe_off": choice.value,
+            "toe_off_state": None if state is None else state.to_dict(),
+        }
+
+    return fn, settings
 
 
 def participant_records(run: CohortRun) -> list[ParticipantRecord]:

@@ -33,9 +33,11 @@ ASSESS_EXAMPLE = """examples:
   gaitfsr assess walk01.c3d --out walk01-report
   gaitfsr assess PlugInC3D.c3d --height 1.75 --mass 70 --json
   gaitfsr assess trials/ --fsr subject --out reports     (every C3D/TRC of a folder)
+  gaitfsr assess walk01.c3d --fsr subject --formulation lab.toml --toe-off default
 """
 COHORT_EXAMPLE = """examples:
   gaitfsr cohort study/manifest.csv --out study-results --workers 2
+  gaitfsr cohort study/manifest.csv --out study-subject --fsr subject --formulation lab.toml
 
 manifest.csv (relative trial paths are read from the manifest's folder):
   participant,group,condition,trial,height_m,mass_kg
@@ -125,6 +127,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="joint-strength profile for --fsr subject (Anderson et al. 2007): "
         "young|middle|older-male|female (default young-male)",
     )
+    add_subject_fsr_options(assess, "the assessed trial's")
     add_json_flag(assess)
     assess.set_defaults(func=run_assess)
 
@@ -154,12 +157,33 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     cohort.add_argument(
         "--fsr", default="thesis", metavar="thesis|subject|DIR", help="as for `assess`"
     )
+    add_subject_fsr_options(cohort, "each participant's (pooled over their trials)")
     cohort.add_argument(
         "--restart", action="store_true", help="recompute every trial (ignore saved results)"
     )
     add_json_flag(cohort)
     cohort.set_defaults(func=run_cohort)
     register_demo(sub)
+
+
+def add_subject_fsr_options(parser: argparse.ArgumentParser, whose: str) -> None:
+    """``--formulation`` and ``--toe-off``: how ``--fsr subject`` computes the region."""
+    parser.add_argument(
+        "--formulation",
+        default=None,
+        metavar="FILE",
+        help="with --fsr subject: the FSR problem's modelling choices (TOML or JSON with "
+        "FSRFormulation's fields, or a `gaitfsr fsr compute` result JSON; docs/fsr.md)",
+    )
+    parser.add_argument(
+        "--toe-off",
+        default="measured",
+        choices=("measured", "default"),
+        help=f"with --fsr subject: where the swings start. measured (default): {whose} "
+        "toe-off state from Plug-in-Gait leg markers (mean +/- 2 SD; docs/mocap.md); "
+        "default: the formulation's own toe-off box. Without leg markers, or with fewer "
+        "than 3 toe-offs, the default box is kept and a warning says so",
+    )
 
 
 def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -215,6 +239,8 @@ def run_assess(args: argparse.Namespace) -> int:
                     events=args.events,
                     strength=args.strength,
                     progress=stage,
+                    formulation=args.formulation,
+                    toe_off=args.toe_off,
                 )
             except GaitfsrError as exc:
                 if len(trials) == 1:
@@ -262,6 +288,8 @@ def run_cohort(args: argparse.Namespace) -> int:
             resume=not args.restart,
             on_start=on_start,
             on_done=on_done,
+            formulation=args.formulation,
+            toe_off=args.toe_off,
         )
     if args.json:
         emit_json(result.to_dict())

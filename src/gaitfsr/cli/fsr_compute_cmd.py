@@ -32,6 +32,7 @@ EXAMPLES = """examples:
   gaitfsr fsr compute --perturbation rotation --frequency-hz 1 --amplitude-deg 5 \\
       --height 1.7 --mass 65 --out fsr.json
   gaitfsr fsr compute --formulation lab.toml --positions=-2:-1:5 --json
+  gaitfsr fsr compute --height 1.68 --mass 60 --toe-off-from S07/walk*.c3d --out s07.json
 
 lab.toml (any FSRFormulation field; docs/fsr.md lists them with their sources):
   friction_coefficient = 0.8
@@ -103,6 +104,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         metavar="FILE",
         help="modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
         "toe-off posture; or a result JSON to repeat its choices): docs/fsr.md",
+    )
+    p.add_argument(
+        "--toe-off-from",
+        nargs="+",
+        default=None,
+        metavar="TRIAL",
+        help="start the swings from the toe-off state measured in these trials (C3D/TRC "
+        "files or folders, one participant, Plug-in-Gait leg markers): joint angles and "
+        "rates at each contralateral toe-off, box mean +/- 2 SD with floors of 3 deg and "
+        "0.5 rad/s, the stance ankle free (docs/mocap.md). Replaces the --formulation "
+        "file's toe-off box; with fewer than 3 toe-offs or no leg markers the default box "
+        "is kept and a warning says so",
     )
     p.add_argument(
         "--solver",
@@ -204,6 +217,15 @@ def run(args: argparse.Namespace) -> int:
         if reaction not in ("hard", "soft"):
             raise InputError(f"--toe-reaction must be hard or soft, got {args.toe_reaction!r}")
         formulation = formulation.with_(toe_reaction=ReactionConstraint(reaction))
+    if args.toe_off_from:
+        from gaitfsr.assess import formulation_with_toe_off, measure_files_toe_off
+
+        state, notes = measure_files_toe_off(args.toe_off_from)
+        for note in notes:
+            print(f"gaitfsr fsr compute: warning: {note}", file=sys.stderr)
+        if state is not None:
+            print(f"gaitfsr fsr compute: toe-off state {state.source}", file=sys.stderr)
+        formulation = formulation_with_toe_off(formulation, state)
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
