@@ -12,8 +12,8 @@ Signal path (the project's own pieces; nothing assumed about the file's axes):
    0.1 s filled, longer ones stay NaN);
 2. hip joint centres by the Harrington et al. (2007) regression from ASIS/PSIS
    (:func:`~gaitfsr.mocap.com.hip_joint_centres`); knee and ankle at the lateral
-   ``KNE``/``ANK`` markers, as in 2-D gait analysis (Winter 2009 App. A, the source of
-   the default box); the foot along ``HEE -> TOE`` (the sole, as the model's foot axis);
+   ``KNE``/``ANK`` markers, as in 2-D gait analysis on lateral landmarks (Winter 2009
+   App. A); the foot along ``HEE -> TOE`` (the sole, as the model's foot axis);
    the HAT axis from the mid hip joint centre to the mid-shoulder point (``LSHO``/``RSHO``),
    else to the midpoint of ``C7`` and ``CLAV`` (the top of the Plug-in-Gait thorax);
 3. every point is projected on the progression plane of
