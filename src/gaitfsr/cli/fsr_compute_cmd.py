@@ -113,9 +113,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="start the swings from the toe-off state measured in these trials (C3D/TRC "
         "files or folders, one participant, Plug-in-Gait leg markers): joint angles and "
         "rates at each contralateral toe-off, box mean +/- 2 SD with floors of 3 deg and "
-        "0.5 rad/s, the stance ankle free (docs/mocap.md). Replaces the --formulation "
-        "file's toe-off box; with fewer than 3 toe-offs or no leg markers the default box "
-        "is kept and a warning says so",
+        "0.5 rad/s, the stance ankle free (docs/mocap.md). Replaces the formulation's "
+        "toe-off box (--formulation's or the default); with fewer than 3 toe-offs or no "
+        "leg markers that box is kept and a warning says so",
     )
     p.add_argument(
         "--solver",
