@@ -42,6 +42,7 @@ from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
 from gaitfsr.mocap.markersets import MarkerSet
+from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
 from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.perturbation import Perturbation
 from gaitfsr.model.toe_off import ToeOffState
@@ -126,7 +127,7 @@ class ToeOffChoice(Enum):
 def load_formulation_spec(spec: str | Path | FSRFormulation | None) -> FSRFormulation:
     """A formulation file's choices (``fsr/formulation_file.py``), the formulation given,
     or the default one."""
-    from gaitfsr.fsr.problem import FSRFormulation
+    from gaitfsr.fsr.problem import FSRFormulation  # lazy: fsr.problem loads CasADi
 
     if spec is None:
         return FSRFormulation()
@@ -149,8 +150,6 @@ def measure_trials_toe_off(
 ) -> tuple[ToeOffState | None, list[str]]:
     """One participant's toe-off state over ``trials`` and the warnings it gave (why the
     default box is kept, trials left out); never raises for a trial it cannot measure."""
-    from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
-
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ToeOffWarning)
         try:
