@@ -6,7 +6,8 @@ manifest's folder. :func:`run_trials` runs a per-trial function over a process p
 
 - each finished trial's record is written at once to ``OUT/trials/<key>/record.json``, so
   an interrupted run loses nothing and a re-run resumes (a record is reused only when the
-  trial file, its size and modification time, and the manifest row are unchanged);
+  trial file, its size and modification time, the manifest row and the settings it was
+  assessed with are unchanged);
 - a trial that fails is recorded with its error (and tried again on the next run); the
   others go on; a worker that dies (a crash in a file reader) fails only its own trial.
 
