@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import fields
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -22,8 +21,6 @@ from gaitfsr.fsr.problem import FSRFormulation
 from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 
-#: FSRFormulation carries the toe-off state as ``toe_off`` (fsr/problem.py)
-HAS_TOE_OFF_FIELD = "toe_off" in {f.name for f in fields(FSRFormulation)}
 PIG = Path("overground") / "PiG_Motion-FlatFoot-Full.c3d"
 FUNCTIONAL = Path("overground") / "FunctionalWalk.c3d"
 
@@ -55,9 +52,7 @@ def solver(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> SimpleNamespace:
 
     def applying(formulation: FSRFormulation, toe_off: ToeOffState | None) -> FSRFormulation:
         record.applied.append(toe_off)
-        if toe_off is None or HAS_TOE_OFF_FIELD:
-            return real(formulation, toe_off)
-        return formulation
+        return real(formulation, toe_off)
 
     monkeypatch.setattr(region, "compute_fsr", fake_compute_fsr)
     monkeypatch.setattr(assess, "formulation_with_toe_off", applying)
@@ -75,8 +70,6 @@ def _state(knee_deg: float) -> ToeOffState:
 def test_formulation_with_toe_off_sets_the_formulations_toe_off_state() -> None:
     base = FSRFormulation()
     assert assess.formulation_with_toe_off(base, None) is base
-    if not HAS_TOE_OFF_FIELD:
-        pytest.skip("FSRFormulation has no toe_off field yet (fsr/problem.py)")
     state = _state(40.0)
     assert assess.formulation_with_toe_off(base, state).toe_off == state
 
@@ -92,7 +85,7 @@ def test_subject_fsr_cache_misses_when_the_formulation_or_the_toe_off_state_chan
     limits()
     limits()
     assert len(solver.calls) == 1  # same body, perturbation, formulation, toe-off: cached
-    limits(FSRFormulation().with_(friction_coefficient=0.8))
+    limits(FSRFormulation().with_(friction_coefficient=0.6))
     assert len(solver.calls) == 2  # another formulation
     first = limits(toe_off=_state(40.0))
     assert len(solver.calls) == 3  # a measured toe-off state
@@ -118,8 +111,7 @@ def test_assess_fsr_subject_measures_the_trials_toe_off_state(
     assert state.n_toe_offs >= 3 and PIG.name in state.source
     assert result.summary["fsr_source"]["toe_off"]["n_toe_offs"] == state.n_toe_offs
     assert any("toe-off state measured at" in w for w in result.summary["warnings"])
-    if HAS_TOE_OFF_FIELD:
-        assert solver.calls[-1].toe_off == state
+    assert solver.calls[-1].toe_off == state
 
     default = assess.assess_trial(trial, fsr="subject", toe_off="default")
     assert solver.applied[-1] is None
@@ -171,8 +163,7 @@ def test_fsr_compute_toe_off_from_uses_the_measured_state(
     state = solver.applied[-1]
     assert isinstance(state, ToeOffState) and state.n_toe_offs >= 3
     assert "toe-off state measured at" in capsys.readouterr().err
-    if HAS_TOE_OFF_FIELD:
-        assert solver.calls[-1].toe_off == state
+    assert solver.calls[-1].toe_off == state
 
 
 def test_fsr_compute_toe_off_from_plates_keeps_the_default_box(
