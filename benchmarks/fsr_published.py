@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,9 @@ from gaitfsr.fsr.tables import published_limits, table2
 from gaitfsr.model.perturbation import PerturbationKind
 
 RESULT = Path(__file__).resolve().parent / "out" / "fsr_unperturbed.json"
+LITERAL = RESULT.with_name("fsr_unperturbed_literal.json")
+#: written by benchmarks/ga_vs_collocation.py when it has run (optional here)
+GA = RESULT.with_name("ga_unperturbed.json")
 DOC = Path(__file__).resolve().parents[1] / "docs" / "fsr.md"
 BEGIN, END = "<!-- published:begin -->", "<!-- published:end -->"
 
@@ -39,13 +43,21 @@ def _cell(value: float | None) -> str:
     return "" if value is None else f"{value:.3f}"
 
 
-def table(result: dict) -> str:
-    """The Markdown table and fit lines for one ``FSRResult`` JSON."""
-    models = table2()
+def _solved(result: dict[str, Any] | None) -> dict[str, dict[float, float]]:
     solved: dict[str, dict[float, float]] = {"lower": {}, "upper": {}}
-    for p in result["points"]:
+    for p in (result or {}).get("points", []):
         if p["status"] == "solved":
             solved[p["limit"]][round(float(p["x_nd"]), 6)] = float(p["v_nd"])
+    return solved
+
+
+def table(
+    result: dict[str, Any], literal: dict[str, Any] | None = None, ga: dict[str, Any] | None = None
+) -> str:
+    """The Markdown table and fit lines: the default formulation's ``FSRResult`` JSON,
+    and beside it (when given) the ``thesis-literal`` one and the GA's."""
+    models = table2()
+    solved, lit, gas = _solved(result), _solved(literal), _solved(ga)
     xs = sorted(set(solved["lower"]) | set(solved["upper"]))
 
     def thesis(kind: PerturbationKind, limit: str, x: float) -> float:
@@ -54,22 +66,22 @@ def table(result: dict) -> str:
     vert, rot = PerturbationKind.VERTICAL, PerturbationKind.ROTATION
     yang, pai = _published()
     head = (
-        "| x_nd | lower (here) | thesis T2 vert | thesis T2 rot | Yang 2008 7-link "
-        "| upper (here) | thesis T2 vert | thesis T2 rot | Pai & Patton 1997 |"
+        "| x_nd | lower: grounded | thesis-literal | GA | thesis T2 vert | thesis T2 rot "
+        "| Yang 2008 7-link | upper: grounded | thesis-literal | GA | thesis T2 vert "
+        "| thesis T2 rot | Pai & Patton 1997 |"
     )
-    lines = [head, "|" + "---|" * 9]
+    lines = [head, "|" + "---|" * 13]
     for x in xs:
-        cells = [
-            f"{x:.2f}",
-            _cell(solved["lower"].get(x)),
-            _cell(thesis(vert, "lower", x)),
-            _cell(thesis(rot, "lower", x)),
-            _cell(yang.get(x)),
-            _cell(solved["upper"].get(x)),
-            _cell(thesis(vert, "upper", x)),
-            _cell(thesis(rot, "upper", x)),
-            _cell(pai.get(x)),
-        ]
+        cells = [f"{x:.2f}"]
+        for limit, published in (("lower", yang), ("upper", pai)):
+            cells += [
+                _cell(solved[limit].get(x)),
+                _cell(lit[limit].get(x)),
+                _cell(gas[limit].get(x)),
+                _cell(thesis(vert, limit, x)),
+                _cell(thesis(rot, limit, x)),
+                _cell(published.get(x)),
+            ]
         lines.append("| " + " | ".join(cells) + " |")
     fits = result["fit_details"]
     lo, up = fits["lower"], fits["upper"]
@@ -77,20 +89,28 @@ def table(result: dict) -> str:
     ua, ub, _ = up["coefficients"]
     lines += [
         "",
-        f"Eq. 3.5 fits: lower `v = {a:.4f} x^2 {b:+.3f} x {c:+.3f}` (RMS residual "
-        f"{lo['rms_residual_nd']:.3f}); upper through the origin `v = {ua:.3f} x^2 {ub:+.3f} x` "
-        f"(RMS {up['rms_residual_nd']:.3f}; the free fit's RMS is "
-        f"{up['free_rms_residual_nd']:.3f}: the computed upper limit does not pass through "
-        "the origin).",
+        f"Eq. 3.5 fits of the grounded region: lower `v = {a:.4f} x^2 {b:+.3f} x {c:+.3f}` "
+        f"(RMS residual {lo['rms_residual_nd']:.3f}); upper through the origin "
+        f"`v = {ua:.3f} x^2 {ub:+.3f} x` (RMS {up['rms_residual_nd']:.3f}; the free fit's "
+        f"RMS is {up['free_rms_residual_nd']:.3f}).",
     ]
-    inside = [x for x in xs if -2.0 - 1e-9 <= x <= -1.0 + 1e-9]
-    gaps = []
-    for limit in ("lower", "upper"):
-        d = [abs(solved[limit][x] - thesis(vert, limit, x)) for x in inside if x in solved[limit]]
-        gaps.append(max(d) if d else float("nan"))
+    goal_xs = (-2.0, -1.5, -1.0)
+    lower_gap = max(
+        max(
+            min(thesis(vert, "lower", x), yang[x]) - solved["lower"][x],
+            0.0,
+            solved["lower"][x] - max(thesis(vert, "lower", x), yang[x]),
+        )
+        for x in goal_xs
+        if x in solved["lower"]
+    )
+    upper_gap = max(
+        abs(solved["upper"][x] - thesis(vert, "upper", x)) for x in goal_xs if x in solved["upper"]
+    )
     lines.append(
-        f"Largest distance from the thesis's Table 2 (vertical, f = A = 0) on [-2, -1]: "
-        f"{gaps[0]:.3f} (lower), {gaps[1]:.3f} (upper)."
+        f"At x_nd = -2, -1.5, -1: the grounded lower limit lies at most {lower_gap:.3f} "
+        f"outside the band the thesis and Yang et al. span (goal 0.05), the upper at most "
+        f"{upper_gap:.3f} from the thesis's (goal 0.07)."
     )
     return "\n".join(lines)
 
@@ -99,7 +119,11 @@ def main(argv: list[str]) -> int:
     if not RESULT.exists():
         print(f"{RESULT} is missing: run `make bench BENCH=fsr` first", file=sys.stderr)
         return 2
-    text = table(json.loads(RESULT.read_text()))
+
+    def optional(path: Path) -> dict[str, Any] | None:
+        return json.loads(path.read_text()) if path.exists() else None
+
+    text = table(json.loads(RESULT.read_text()), optional(LITERAL), optional(GA))
     print(text)
     if "--write" in argv:
         doc = DOC.read_text()
