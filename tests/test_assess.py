@@ -387,3 +387,12 @@ def test_subject_fsr_is_solved_once_then_cached(
     second = assess_trial(trial, fsr="subject", strength="older-female")
     assert len(calls) == 1  # reused from the cache
     assert second.summary["measures"] == first.summary["measures"]
+
+
+def test_the_subject_fsr_says_what_it_assumed_about_a_childs_strength() -> None:
+    from gaitfsr.assess import strength_note
+
+    adult = strength_note(1.75, "young-male")
+    child = strength_note(1.20, "young-male")
+    assert "young-male" in adult and "child" not in adult
+    assert "child" in child and "assumed, not measured" in child

@@ -671,8 +671,27 @@ def subject_limits(
         upper,
         source,
         {"kind": condition.kind.value, "frequency_hz": condition.frequency_hz},
-        (note,),
+        (note, strength_note(height_m, strength)),
     )
+
+
+#: Below this height a walker is most likely a child (Anderson et al. 2007 tested adults).
+ADULT_HEIGHT_MIN_M = 1.5
+
+
+def strength_note(height_m: float, strength: str) -> str:
+    """What the subject FSR assumed about joint strength, said in its warnings."""
+    text = (
+        f"subject FSR: joint strength is Anderson et al. (2007)'s {strength} profile, "
+        "scaled by body weight x height"
+    )
+    if height_m < ADULT_HEIGHT_MIN_M:
+        text += (
+            f"; at {height_m:g} m this is most likely a child, and Anderson et al. measured "
+            "adults (18 years and over): a child's strength is assumed, not measured, so its "
+            "FSR is as uncertain as that assumption"
+        )
+    return text
 
 
 def steps_toe_offs(states: StepStates) -> tuple[Event, ...]:
