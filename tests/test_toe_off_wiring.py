@@ -13,6 +13,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import numpy as np
 import pytest
 
 import gaitfsr.assess as assess
@@ -28,8 +29,7 @@ FUNCTIONAL = Path("overground") / "FunctionalWalk.c3d"
 @pytest.fixture
 def solver(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> SimpleNamespace:
     """``compute_fsr`` stubbed (calls recorded), the subject-FSR cache in ``tmp_path``,
-    and every toe-off state applied to a formulation recorded. Where FSRFormulation has
-    no ``toe_off`` field yet, the state is recorded and the formulation left as it is."""
+    and every toe-off state applied to a formulation recorded."""
     import gaitfsr.fsr.region as region
     from gaitfsr.fsr.problem import Limit
 
@@ -37,14 +37,15 @@ def solver(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> SimpleNamespace:
 
     def fake_compute_fsr(body: Any, perturbation: Any, *args: Any, **kwargs: Any) -> Any:
         record.calls.append(kwargs.get("formulation"))
-        fits = {
-            Limit.LOWER: SimpleNamespace(coefficients=(-0.05, -0.35, -0.30)),
-            Limit.UPPER: SimpleNamespace(coefficients=(-0.03, -0.50, 0.0)),
+        x = np.linspace(-2.0, -0.5, 4)
+        curves = {
+            Limit.LOWER: -0.05 * x**2 - 0.35 * x - 0.30,
+            Limit.UPPER: -0.03 * x**2 - 0.50 * x,
         }
         return SimpleNamespace(
-            fits=fits,
-            n_solved=2,
-            points=[None, None],
+            solved=lambda limit: (x, curves[limit]),
+            n_solved=8,
+            points=[None] * 8,
             to_dict=lambda: {"points": [], "fit": {"lower": None, "upper": None}},
         )
 

@@ -37,7 +37,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import ComputationError, InputError, InputWarning, require_in_range
+from gaitfsr.fsr.fit import fit_region_limit
 from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.problem import Limit
 from gaitfsr.jsonio import atomic_write_text, to_json
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
@@ -565,7 +567,7 @@ def limits_resolver(
 #: Where ``--fsr subject`` keeps the FSRs it computed (override: $GAITFSR_CACHE_DIR).
 CACHE_ENV = "GAITFSR_CACHE_DIR"
 #: Bump when what a cached subject FSR means changes (grid, solver, fit, key layout).
-SUBJECT_FSR_VERSION = "subject-fsr-2"
+SUBJECT_FSR_VERSION = "subject-fsr-3"
 
 
 def _cache_dir() -> Path:
@@ -636,29 +638,33 @@ def subject_limits(
         except ValueError:
             cached = None
     if cached is None:
-        from gaitfsr.fsr.problem import Limit
         from gaitfsr.fsr.region import compute_fsr
 
         result = compute_fsr(body, perturbation, formulation=effective)
-        fits = {lim.value: result.fits.get(lim) for lim in (Limit.LOWER, Limit.UPPER)}
-        missing = [name for name, fit in fits.items() if fit is None]
+        solved = {lim.value: result.solved(lim) for lim in (Limit.LOWER, Limit.UPPER)}
+        missing = [name for name, (x, _) in solved.items() if x.size < 3]
         if missing:
             raise ComputationError(
                 f"the subject's FSR could not be fitted: too few boundary points solved for "
                 f"the {' and '.join(missing)} limit ({result.n_solved} of "
                 f"{len(result.points)} points solved); use --fsr thesis"
             )
+        # the points, not their fits, are kept: a change of the fit needs no new solves
         cached = {
             **key_data,
-            "lower": list(fits["lower"].coefficients),  # type: ignore[union-attr]
-            "upper": list(fits["upper"].coefficients),  # type: ignore[union-attr]
+            "points": {
+                name: [[float(a), float(b)] for a, b in zip(x, v, strict=True)]
+                for name, (x, v) in solved.items()
+            },
             "n_solved": result.n_solved,
             "n_points": len(result.points),
         }
         atomic_write_text(path, to_json(cached))
     source = f"subject FSR (collocation, {height_m:g} m, {mass_kg:g} kg, {strength}; {path})"
-    lo = [float(c) for c in cached["lower"]]
-    up = [float(c) for c in cached["upper"]]
+    lo, up = (
+        fit_region_limit(lim, *np.asarray(cached["points"][lim.value], dtype=float).T).coefficients
+        for lim in (Limit.LOWER, Limit.UPPER)
+    )
     lower = PolynomialLimit(lo[0], lo[1], lo[2], source=source)
     upper = PolynomialLimit(up[0], up[1], up[2], source=source)
     note = (

@@ -73,3 +73,56 @@ def test_condition_model_recovers_a_known_table2_coefficient() -> None:
 def test_condition_model_needs_rank_four_design() -> None:
     with pytest.raises(InputError, match="two frequencies"):
         fit_condition_model([1.0, 1.0, 1.0, 1.0], [0.05, 0.1, 0.15, 0.2], [0, 1, 2, 3])
+
+
+def _lower_fit_by_slsqp(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """An independent reference: the same constrained least squares by SLSQP."""
+    from scipy.optimize import minimize
+
+    x0 = float(x.min())
+
+    def sse(c: np.ndarray) -> float:
+        return float(np.sum((c[0] * x**2 + c[1] * x + c[2] - v) ** 2))
+
+    cons = [
+        {"type": "ineq", "fun": lambda c: -c[0]},
+        {"type": "ineq", "fun": lambda c: -(2 * c[0] * x0 + c[1])},
+    ]
+    start = np.array([0.0, 0.0, float(np.mean(v))])
+    out = minimize(sse, start, constraints=cons, method="SLSQP", options={"ftol": 1e-14})
+    return np.asarray(out.x)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-0.3, 0.3),
+    st.floats(-0.6, 0.3),
+    st.floats(-0.5, 0.5),
+    st.lists(st.floats(-0.02, 0.02), min_size=10, max_size=10),
+)
+def test_the_lower_fit_never_rises_ahead_and_is_the_constrained_least_squares(
+    a1: float, a2: float, a3: float, noise: list[float]
+) -> None:
+    x = np.linspace(-2.25, 0.0, 10)
+    v = a1 * x**2 + a2 * x + a3 + np.asarray(noise)
+    fit = fit_limit(x, v, nonincreasing=True)
+    ahead = np.linspace(x.min(), 5.0, 200)
+    assert np.all(np.diff(fit(ahead)) <= 1e-9)  # non-increasing over and beyond the grid
+    ref = _lower_fit_by_slsqp(x, v)
+    sse_ref = float(np.sum((ref[0] * x**2 + ref[1] * x + ref[2] - v) ** 2))
+    assert fit.rms_residual_nd**2 * x.size <= sse_ref + 1e-8  # as good as SLSQP's optimum
+    free = fit_limit(x, v)
+    if free.a1 <= 0 and 2 * free.a1 * x.min() + free.a2 <= 0:
+        assert fit.coefficients == pytest.approx(free.coefficients)  # unconstrained already
+
+
+def test_a_convex_lower_limit_is_fitted_falling_not_turning_up() -> None:
+    # a region that flattens towards the toe (as the grounded default's does)
+    x = np.linspace(-2.25, -0.5, 8)
+    v = 0.12 * x**2 + 0.1 * x - 0.05
+    fit = fit_limit(x, v, nonincreasing=True)
+    assert fit.nonincreasing and fit.a1 <= 0
+    assert fit(1.5) <= fit(-0.5) + 1e-12
+    assert fit.free_rms_residual_nd < 1e-12 < fit.rms_residual_nd
+    with pytest.raises(InputError, match="not both"):
+        fit_limit(x, v, through_origin=True, nonincreasing=True)

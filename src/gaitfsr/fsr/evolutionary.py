@@ -926,7 +926,7 @@ def compute_fsr_evolutionary(
     Eq. 3.5 fits, the inputs); ``formulation`` (an ``FSRFormulation``) supplies the shared
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
-    from gaitfsr.fsr.fit import LimitFit, fit_limit
+    from gaitfsr.fsr.fit import LimitFit, fit_region_limit
     from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, FSRPoint, FSRResult
     from gaitfsr.fsr.region import PointStatus as RegionStatus
@@ -971,9 +971,7 @@ def compute_fsr_evolutionary(
     for name in limits:
         limit = Limit.parse(name)
         x_s, v_s = partial.solved(limit)
-        fits[limit] = (
-            fit_limit(x_s, v_s, through_origin=limit is Limit.UPPER) if x_s.size >= 3 else None
-        )
+        fits[limit] = fit_region_limit(limit, x_s, v_s) if x_s.size >= 3 else None
     inputs = {
         "solver": "evolutionary",
         "ga_settings": s.to_dict(),

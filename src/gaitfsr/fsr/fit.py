@@ -2,8 +2,13 @@
 
 Eq. 3.5: each limit is a second-order polynomial of the normalized COM position,
 ``v_nd = a1 * x_nd**2 + a2 * x_nd + a3`` (coefficients in the thesis's order). The upper
-limit is fitted through the origin (``a3 = 0``), as in the thesis's Table 1; the free
-fit's residual is reported beside it so that a reader sees what the constraint costs.
+limit is fitted through the origin (``a3 = 0``), as in the thesis's Table 1. The lower
+limit is fitted non-increasing from its first point on (``nonincreasing=True``): a COM
+further forward at the same velocity is never nearer a backward loss of balance, every
+lower limit of the thesis's Table 1 and of Yang et al. (2008) falls with x_nd, and the
+ExFSR extends the polynomial over the whole step (to x_nd ~ +1.5), where a convex fit of
+a region computed on [-2.25, 0] would turn back up. Either way the free fit's residual is
+reported beside it, so that a reader sees what the constraint costs.
 
 Eq. 3.6: each coefficient is modelled over perturbation frequency f (Hz) and amplitude A
 (m or rad) as ``a_i = b1 * f + b2 * A + b3 * f * A + b4`` by least squares (used by the
@@ -19,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.problem import Limit
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -41,6 +47,7 @@ class LimitFit:
     n_points: int
     through_origin: bool
     free_rms_residual_nd: float
+    nonincreasing: bool = False
 
     @property
     def coefficients(self) -> tuple[float, float, float]:
@@ -58,6 +65,7 @@ class LimitFit:
             "max_abs_residual_nd": self.max_abs_residual_nd,
             "n_points": self.n_points,
             "through_origin": self.through_origin,
+            "nonincreasing": self.nonincreasing,
             "free_rms_residual_nd": self.free_rms_residual_nd,
         }
 
@@ -81,12 +89,42 @@ def _rms(r: FloatArray) -> float:
     return float(np.sqrt(np.mean(r**2))) if r.size else float("nan")
 
 
-def fit_limit(x_nd: npt.ArrayLike, v_nd: npt.ArrayLike, through_origin: bool = False) -> LimitFit:
+def _nonincreasing(x: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Least squares ``a1 x^2 + a2 x + a3`` with ``v'(x) <= 0`` for every ``x >= min(x)``:
+    ``a1 <= 0`` and ``2 a1 min(x) + a2 <= 0`` (two linear inequalities of a convex problem:
+    its optimum is the best feasible solution among its active sets)."""
+    x0 = float(np.min(x))
+    ones = np.ones_like(x)
+    candidates: list[FloatArray] = []
+    free, _ = _lstsq(np.column_stack([x**2, x, ones]), v)
+    candidates.append(free)
+    lin, _ = _lstsq(np.column_stack([x, ones]), v)  # a1 = 0
+    candidates.append(np.array([0.0, lin[0], lin[1]]))
+    flat, _ = _lstsq(np.column_stack([x**2 - 2 * x0 * x, ones]), v)  # slope 0 at x0
+    candidates.append(np.array([flat[0], -2 * x0 * flat[0], flat[1]]))
+    candidates.append(np.array([0.0, 0.0, float(np.mean(v))]))  # both active
+    tol = 1e-12
+    feasible = [c for c in candidates if c[0] <= tol and 2 * c[0] * x0 + c[1] <= tol]
+    design = np.column_stack([x**2, x, ones])
+    best = min(feasible, key=lambda c: float(np.sum((v - design @ c) ** 2)))
+    return best, np.asarray(v - design @ best, dtype=float)
+
+
+def fit_limit(
+    x_nd: npt.ArrayLike,
+    v_nd: npt.ArrayLike,
+    through_origin: bool = False,
+    nonincreasing: bool = False,
+) -> LimitFit:
     """Least-squares Eq. 3.5 fit of one FSR limit.
 
     ``through_origin=True`` fixes ``a3 = 0`` (the thesis's upper limit, Table 1) and
     needs at least 2 points; the free fit needs at least 3 distinct positions.
+    ``nonincreasing=True`` (the lower limit; module docstring) keeps the polynomial
+    non-increasing from the first point on.
     """
+    if through_origin and nonincreasing:
+        raise InputError("fit: a limit is fitted through the origin or non-increasing, not both")
     x, v = _clean_points(x_nd, v_nd)
     needed = 2 if through_origin else 3
     if np.unique(x).size < needed:
@@ -102,6 +140,8 @@ def fit_limit(x_nd: npt.ArrayLike, v_nd: npt.ArrayLike, through_origin: bool = F
     if through_origin:
         coef2, res = _lstsq(np.column_stack([x**2, x]), v)
         coef = np.array([coef2[0], coef2[1], 0.0])
+    elif nonincreasing:
+        coef, res = _nonincreasing(x, v)
     else:
         coef, res = free_coef, free_res
     return LimitFit(
@@ -113,7 +153,15 @@ def fit_limit(x_nd: npt.ArrayLike, v_nd: npt.ArrayLike, through_origin: bool = F
         n_points=int(x.size),
         through_origin=through_origin,
         free_rms_residual_nd=_rms(free_res),
+        nonincreasing=nonincreasing,
     )
+
+
+def fit_region_limit(limit: Limit, x_nd: npt.ArrayLike, v_nd: npt.ArrayLike) -> LimitFit:
+    """One limit of a region as the package fits it: the upper through the origin, the
+    lower non-increasing (module docstring)."""
+    upper = limit is Limit.UPPER
+    return fit_limit(x_nd, v_nd, through_origin=upper, nonincreasing=not upper)
 
 
 @dataclass(frozen=True, slots=True)

@@ -29,7 +29,7 @@ from gaitfsr.errors import InputError
 from gaitfsr.fsr.cache import PointCache, PointStatus
 from gaitfsr.fsr.conditions import Condition
 from gaitfsr.fsr.executors import TaskExecutor, TaskFunction
-from gaitfsr.fsr.fit import LimitFit, fit_limit
+from gaitfsr.fsr.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
 from gaitfsr.fsr.problem import Limit
 from gaitfsr.fsr.sweep import (
@@ -193,9 +193,7 @@ def analyse_phases(
         worst = spread.worst_nd
         ok = np.isfinite(worst)
         try:
-            worst_fits[limit] = fit_limit(
-                positions[ok], worst[ok], through_origin=limit is Limit.UPPER
-            )
+            worst_fits[limit] = fit_region_limit(limit, positions[ok], worst[ok])
         except InputError:
             worst_fits[limit] = None
     return PhaseStudy(base, phases, tuple(fits), spreads, worst_fits)

@@ -33,7 +33,7 @@ from gaitfsr.fsr.collocation import (
     HermiteSimpson,
     SolverOptions,
 )
-from gaitfsr.fsr.fit import LimitFit, fit_limit
+from gaitfsr.fsr.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.grid import sweep_order
 from gaitfsr.fsr.problem import (
     NQ,
@@ -604,8 +604,7 @@ def compute_fsr(
     partial = FSRResult(tuple(points), {}, {})
     for limit in lims:
         x, v = partial.solved(limit)
-        through = limit is Limit.UPPER
-        fits[limit] = fit_limit(x, v, through_origin=through) if x.size >= 3 else None
+        fits[limit] = fit_region_limit(limit, x, v) if x.size >= 3 else None
     inputs = {
         "body": body.to_dict(),
         "normalization": body.normalization().to_dict(),

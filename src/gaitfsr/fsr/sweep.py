@@ -40,7 +40,7 @@ from gaitfsr.fsr.conditions import (
     perturbation_spec,
 )
 from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
-from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_limit
+from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
 from gaitfsr.fsr.grid import sweep_order, warm_start_sources
 from gaitfsr.fsr.problem import FSRFormulation, Limit
 from gaitfsr.fsr.region import ANCHOR_NOTES
@@ -298,11 +298,7 @@ def condition_fits(
             fit: LimitFit | None = None
             note = ""
             try:
-                fit = fit_limit(
-                    [r.x_nd for r in solved],
-                    [r.v_nd for r in solved],
-                    through_origin=limit is Limit.UPPER,
-                )
+                fit = fit_region_limit(limit, [r.x_nd for r in solved], [r.v_nd for r in solved])
             except InputError as exc:
                 note = f"no fit: {len(solved)} solved point(s) ({exc})"
             out.append(ConditionLimitFit(condition, limit, fit, len(solved), n_inf, n_fail, note))
