@@ -21,5 +21,5 @@ def test_import_does_not_load_casadi() -> None:
 
 def test_lazy_table_matches_all() -> None:
     eager = {"G", "ComputationError", "GaitfsrError", "InputError", "Normalization"}
-    eager |= {"SolverError", "__version__"}
+    eager |= {"Interrupted", "SolverError", "__version__"}
     assert set(gaitfsr.__all__) == eager | set(gaitfsr._LAZY)

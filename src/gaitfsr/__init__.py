@@ -18,7 +18,13 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from gaitfsr.errors import ComputationError, GaitfsrError, InputError, SolverError
+from gaitfsr.errors import (
+    ComputationError,
+    GaitfsrError,
+    InputError,
+    Interrupted,
+    SolverError,
+)
 from gaitfsr.units import G, Normalization
 
 __version__ = "0.1.0"
@@ -59,6 +65,7 @@ __all__ = [
     "G",
     "GaitfsrError",
     "InputError",
+    "Interrupted",
     "Normalization",
     "Perturbation",
     "PerturbationKind",

@@ -1,7 +1,8 @@
 """Error classes and the command-line exit codes they map to.
 
 Every error raised on purpose by gaitfsr is a :class:`GaitfsrError`. The CLI turns
-:class:`InputError` into exit code 2 and :class:`ComputationError` into exit code 3
+:class:`InputError` into exit code 2 and :class:`ComputationError` into exit code 3, and
+Ctrl-C (:class:`Interrupted`, or any ``KeyboardInterrupt``) into 130
 (``docs/conventions.md``).
 """
 
@@ -10,6 +11,8 @@ from __future__ import annotations
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_COMPUTATION_FAILED = 3
+#: The shell's convention for a process stopped by SIGINT (128 + 2).
+EXIT_INTERRUPTED = 130
 
 
 class GaitfsrError(Exception):
@@ -36,6 +39,29 @@ class ComputationError(GaitfsrError, RuntimeError):
 
 class SolverError(ComputationError):
     """An optimizer or integrator failed; the message carries the solver's own words."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped the run; nothing half-done was kept (exit code 130).
+
+    The one interrupt of every path (``gaitfsr.interrupts``): a ``KeyboardInterrupt``, so
+    that no ``except Exception`` on the way records it as a failure, and every handler of
+    Ctrl-C handles it. ``kept`` counts the finished pieces (``unit``: points, trials) a
+    rerun resumes from (plural; the message makes one singular), where the raiser knows it.
+    """
+
+    exit_code = EXIT_INTERRUPTED
+
+    def __init__(self, kept: int | None = None, unit: str = "points") -> None:
+        super().__init__(kept, unit)  # the args rebuild it when a worker sends it back
+        self.kept = kept
+        self.unit = unit
+
+    def __str__(self) -> str:
+        if self.kept is None:
+            return "interrupted, rerun to resume"
+        unit = self.unit.removesuffix("s") if self.kept == 1 else self.unit
+        return f"interrupted: {self.kept} {unit} kept, rerun to resume"
 
 
 def require_finite_positive(name: str, value: float, unit: str = "") -> float:

@@ -1,6 +1,7 @@
 """The ``gaitfsr`` command line: a thin layer over the public API.
 
-Exit codes (architecture doc): 0 success, 2 bad input, 3 the computation failed.
+Exit codes (architecture doc): 0 success, 2 bad input, 3 the computation failed, 130
+interrupted (Ctrl-C: nothing half-done is kept; a rerun resumes).
 Every command takes ``--json``. Each sub-command lives in its own module with a
 ``register(subparsers)`` function; this module only assembles them.
 """
@@ -12,7 +13,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from gaitfsr.errors import EXIT_BAD_INPUT, EXIT_COMPUTATION_FAILED, GaitfsrError
+from gaitfsr.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, GaitfsrError, Interrupted
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
             "ExFSR measures and the XCOM margin of stability from motion-capture trials."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Exit codes: 0 success, 2 bad input, 3 computation failed.",
+        epilog="Exit codes: 0 success, 2 bad input, 3 computation failed, 130 interrupted.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -54,9 +55,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GaitfsrError as exc:
         print(f"gaitfsr {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print(f"gaitfsr {args.command}: interrupted", file=sys.stderr)
-        return EXIT_COMPUTATION_FAILED
+    except KeyboardInterrupt as exc:  # Interrupted says what was kept; a bare one cannot
+        text = str(exc) if isinstance(exc, Interrupted) else str(Interrupted())
+        print(f"gaitfsr {args.command}: {text}", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -46,6 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
+from gaitfsr.interrupts import call_interruptibly
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -600,6 +601,8 @@ class HermiteSimpson:
         A :class:`CollocationSolution` of the same NLP layout (mesh and constraints) gives
         a primal-dual warm start; otherwise (or a plain guess) only its trajectory is used.
         ``max_iter`` overrides :attr:`SolverOptions.max_iter` for this solve.
+        Raises :class:`~gaitfsr.errors.Interrupted` when Ctrl-C stopped the solve
+        (:mod:`gaitfsr.interrupts`): no solution, so no caller can take it for one.
         """
         if max_iter is None:
             max_iter = self.options.max_iter
@@ -631,7 +634,8 @@ class HermiteSimpson:
         args["x0"] = np.clip(args["x0"], self._lbw, self._ubw)
         solver = self._solver(warm, max_iter)
         t0, c0 = time.perf_counter(), time.process_time()
-        out = solver(**args)
+        # Ctrl-C raises Interrupted here: IPOPT's early return is no answer to try to use
+        out = call_interruptibly(solver, **args)
         elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
         stats = solver.stats()
         w = np.asarray(out["x"], dtype=float).ravel()

@@ -45,6 +45,7 @@ from gaitfsr.fsr.problem import (
     base_expression,
 )
 from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
+from gaitfsr.interrupts import call_interruptibly
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
@@ -299,7 +300,9 @@ def reachable_range_nd(problem: FSRProblem) -> tuple[float, float]:
             {"x": q, "f": sign * x_nd, "g": g},
             {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False},
         )
-        out = solver(x0=np.clip(guess, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        out = call_interruptibly(
+            solver, x0=np.clip(guess, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg
+        )
         if not solver.stats()["success"]:
             return (-math.inf, math.inf)  # cannot tell: let the swing problem decide
         ends.append(float(sign * out["f"]))
