@@ -223,7 +223,7 @@ class _PoolThatBreaksOnSecondSubmit:
 
     submits = 0
 
-    def __init__(self, max_workers: int, mp_context: Any = None) -> None:
+    def __init__(self, max_workers: int, mp_context: Any = None, initializer: Any = None) -> None:
         self.max_workers = max_workers
 
     def __enter__(self) -> _PoolThatBreaksOnSecondSubmit:

@@ -32,7 +32,8 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.errors import GaitfsrError, InputError
+from gaitfsr.errors import GaitfsrError, InputError, Interrupted
+from gaitfsr.interrupts import ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.measures.cohort import (
     MIN_PARTICIPANTS,
@@ -319,7 +320,9 @@ def run_trials(
 
     ``on_done`` is called in this process after each trial (for a progress bar), reused
     ones included. ``workers=1`` runs in this process (no pool), which is also the
-    reference for the speed-up benchmark.
+    reference for the speed-up benchmark. Ctrl-C stops the trials in progress (their
+    workers are terminated; nothing of theirs is recorded) and raises
+    :class:`~gaitfsr.errors.Interrupted` with the number of trials kept.
     """
     todo = list(rows)
     out = Path(out_dir)
@@ -344,11 +347,14 @@ def run_trials(
         else:
             pending.append(row)
 
-    if n_workers == 1 or len(pending) <= 1:
-        for row in pending:
-            finish(_run_one(fn, row, record_path(out, row).parent))
-    else:
-        _run_pool(pending, out, fn, min(n_workers, len(pending)), finish)
+    try:
+        if n_workers == 1 or len(pending) <= 1:
+            for row in pending:
+                finish(_run_one(fn, row, record_path(out, row).parent))
+        else:
+            _run_pool(pending, out, fn, min(n_workers, len(pending)), finish)
+    except KeyboardInterrupt as exc:
+        raise Interrupted(sum(r.ok for r in results.values()), "trials") from exc
     return CohortRun(tuple(results[r.key] for r in todo), out)
 
 
@@ -375,45 +381,58 @@ def _run_pool(
     are re-run one at a time in a fresh single-worker pool, so that only the trial that
     really crashes is recorded as failed, and the rest of the queue goes on in a new pool.
     Workers start by ``forkserver`` (not ``fork``): the parent runs a progress-bar thread,
-    and forking a threaded process can deadlock.
+    and forking a threaded process can deadlock. They ignore Ctrl-C, and are terminated
+    when it comes here (:mod:`gaitfsr.interrupts`).
     """
     context = multiprocessing.get_context("forkserver")
     queue = list(reversed(pending))
     while queue:
         in_flight: dict[Future[TrialRecord], ManifestRow] = {}
         suspects: list[ManifestRow] = []
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
-            while (queue or in_flight) and not suspects:
-                while queue and len(in_flight) < n_workers:
-                    row = queue[-1]
-                    try:
-                        future = pool.submit(_run_one, fn, row, record_path(out, row).parent)
-                    except BrokenProcessPool:
-                        # a worker died since the last wait(): the row stays queued for
-                        # the next pool; the trials in flight are sorted out below
+        with ProcessPoolExecutor(
+            max_workers=n_workers, mp_context=context, initializer=ignore_sigint
+        ) as pool:
+            try:
+                while (queue or in_flight) and not suspects:
+                    while queue and len(in_flight) < n_workers:
+                        row = queue[-1]
+                        try:
+                            future = pool.submit(_run_one, fn, row, record_path(out, row).parent)
+                        except BrokenProcessPool:
+                            # a worker died since the last wait(): the row stays queued for
+                            # the next pool; the trials in flight are sorted out below
+                            break
+                        queue.pop()
+                        in_flight[future] = row
+                    if not in_flight:  # the pool broke with nothing in flight: start a new one
                         break
-                    queue.pop()
-                    in_flight[future] = row
-                if not in_flight:  # the pool broke with nothing in flight: start a new one
-                    break
-                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                for future in done:
-                    row = in_flight.pop(future)
-                    try:
-                        finish(future.result())
-                    except BrokenProcessPool:
-                        suspects.append(row)
+                    done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        row = in_flight.pop(future)
+                        try:
+                            finish(future.result())
+                        except BrokenProcessPool:
+                            suspects.append(row)
+            except KeyboardInterrupt:
+                terminate_workers(pool)  # else leaving the pool waits for the trials in flight
+                raise
         for future, row in in_flight.items():  # all done now: the pool has shut down
             if not future.cancelled() and future.exception() is None:
                 finish(future.result())
             else:
                 suspects.append(row)
         for row in suspects:
-            with ProcessPoolExecutor(max_workers=1, mp_context=context) as single:
+            with ProcessPoolExecutor(
+                max_workers=1, mp_context=context, initializer=ignore_sigint
+            ) as single:
                 try:
-                    finish(single.submit(_run_one, fn, row, record_path(out, row).parent).result())
+                    future = single.submit(_run_one, fn, row, record_path(out, row).parent)
+                    finish(future.result())
                 except BrokenProcessPool:
                     finish(_crash_record(row))
+                except KeyboardInterrupt:
+                    terminate_workers(single)
+                    raise
 
 
 # ---------------------------------------------------------------------------------------

@@ -2,7 +2,7 @@
 
 Python turns SIGINT into ``KeyboardInterrupt``; every layer lets it pass (none catches it
 as a failure), keeps only what had finished, and the CLI exits 130 on it
-(:class:`gaitfsr.errors.Interrupted`, ``docs/conventions.md``). One place needs more:
+(:class:`gaitfsr.errors.Interrupted`, ``docs/conventions.md``). Two places need more:
 
 * **Inside an IPOPT solve.** CasADi (3.8) checks for signals at each solver callback, and
   when Python's handler raises there it catches the exception itself: IPOPT returns early
@@ -12,17 +12,28 @@ as a failure), keeps only what had finished, and the CLI exits 130 on it
   :func:`call_interruptibly` runs a solve under a handler that remembers the signal (and
   still raises, so that CasADi stops at its next callback), then raises
   :class:`~gaitfsr.errors.Interrupted` after the solver returns.
+* **In worker processes.** Pool workers ignore SIGINT (:func:`ignore_sigint`, their
+  initializer; :func:`sigint_ignored` around the start of a Dask ``LocalCluster``), so a
+  terminal's Ctrl-C, sent to the whole process group, reaches only the parent; the parent
+  stops them (:func:`terminate_workers`; Dask: cancel, then close the cluster). A worker
+  killed mid-solve has stored nothing (records are written only for finished points,
+  atomically), and the pool's shutdown does not wait for tasks nobody will collect.
 """
 
 from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
 from gaitfsr.errors import Interrupted
+
+#: How long a terminated worker may take to exit before it is killed, s.
+TERMINATE_GRACE_S = 5.0
 
 
 def call_interruptibly(fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
@@ -53,3 +64,42 @@ def call_interruptibly(fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> 
     if hits:
         raise Interrupted()
     return result
+
+
+def ignore_sigint() -> None:
+    """Initializer of a worker pool: Ctrl-C is the parent's to handle (module docstring)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored within (main thread only): for starting worker processes that
+    cannot take :func:`ignore_sigint` as an initializer (a Dask ``LocalCluster``'s),
+    since an ignored signal stays ignored in a child, across ``exec`` too."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool's worker processes now, after an interrupt in the parent, and shut it.
+
+    SIGTERM first, SIGKILL after :data:`TERMINATE_GRACE_S`. The pool is broken afterwards;
+    its pending futures are cancelled.
+    """
+    # the executor has no public handle on its processes before Python 3.14
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(TERMINATE_GRACE_S)
+        if process.is_alive():
+            process.kill()
+            process.join()
+    pool.shutdown(wait=True, cancel_futures=True)

@@ -1,10 +1,15 @@
-"""compute_fsr(workers=2) when a worker process dies: the other limit and the finished
-points are kept, the lost points come back ``failed`` with the reason."""
+"""compute_fsr(workers=2) when a worker process dies (the other limit and the finished
+points are kept, the lost points come back ``failed`` with the reason), and when Ctrl-C
+comes (both workers are terminated, nothing is waited for)."""
 
 from __future__ import annotations
 
 import os
+import signal
+import threading
+import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -53,3 +58,39 @@ def test_a_dead_worker_costs_only_its_unfinished_points() -> None:
     assert len(lost) == 2 and all(p.v_nd is None for p in lost)
     assert all("workers=1" in p.message for p in lost)
     assert len(seen) == 4  # the progress callback saw every finished point
+
+
+@dataclass(frozen=True, slots=True)
+class SlowJob(region._LimitJob):
+    """Each limit's worker says it started (a file named by its pid), then works for
+    20 s and marks its limit finished: unless it is stopped first."""
+
+    folder: str = ""
+
+    def solve(self, limit: Limit, model: Any = None, progress: Any = None) -> list[FSRPoint]:
+        folder = Path(self.folder)
+        (folder / f"{os.getpid()}.started").touch()
+        time.sleep(20.0)
+        (folder / f"{limit.value}.finished").touch()
+        return []
+
+
+def test_ctrl_c_in_the_caller_terminates_both_limits_workers(tmp_path: Path) -> None:
+    job = SlowJob(
+        winter(), NO_PERTURBATION, FSRFormulation(), XS, 10, SolverOptions(), False, False,
+        folder=str(tmp_path),
+    )  # fmt: skip
+
+    def ctrl_c_once_both_work() -> None:
+        while len(list(tmp_path.glob("*.started"))) < 2:
+            time.sleep(0.02)
+        os.kill(os.getpid(), signal.SIGINT)  # reaches this (main) thread, not the workers
+
+    threading.Thread(target=ctrl_c_once_both_work, daemon=True).start()
+    with pytest.raises(KeyboardInterrupt):
+        region._limits_in_processes(job, [Limit.LOWER, Limit.UPPER], None)
+    pids = [int(p.stem) for p in tmp_path.glob("*.started")]
+    for pid in pids:  # already reaped by the pool: gone
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert not list(tmp_path.glob("*.finished"))  # neither chain was waited for

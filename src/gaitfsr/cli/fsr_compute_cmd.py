@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.cli.common import add_body_options, add_json_flag, emit_json, parse_range
-from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError
+from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
@@ -219,36 +219,40 @@ def run(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
     console = Console(stderr=True)
-    with Progress(console=console, transient=True) as bar:
-        task = bar.add_task("FSR points", total=len(positions) * len(limits))
+    try:
+        with Progress(console=console, transient=True) as bar:
+            task = bar.add_task("FSR points", total=len(positions) * len(limits))
 
-        def tick(point: FSRPoint) -> None:
-            bar.advance(task)
+            def tick(point: FSRPoint) -> None:
+                bar.advance(task)
 
-        if args.solver == "evolutionary":
-            from gaitfsr.fsr.evolutionary import compute_fsr_evolutionary
+            if args.solver == "evolutionary":
+                from gaitfsr.fsr.evolutionary import compute_fsr_evolutionary
 
-            result = compute_fsr_evolutionary(
-                body,
-                perturbation,
-                positions,
-                limits=[v.value for v in limits],
-                formulation=formulation,
-                progress=tick,
-            )
-        else:
-            result = compute_fsr(
-                body,
-                perturbation,
-                positions,
-                limits=limits,
-                formulation=formulation,
-                n_intervals=mesh,
-                progress=tick,
-                refine=not args.no_refine,
-                seed_anchors=not args.no_seed_anchors,
-                workers=workers,
-            )
+                result = compute_fsr_evolutionary(
+                    body,
+                    perturbation,
+                    positions,
+                    limits=[v.value for v in limits],
+                    formulation=formulation,
+                    progress=tick,
+                )
+            else:
+                result = compute_fsr(
+                    body,
+                    perturbation,
+                    positions,
+                    limits=limits,
+                    formulation=formulation,
+                    n_intervals=mesh,
+                    progress=tick,
+                    refine=not args.no_refine,
+                    seed_anchors=not args.no_seed_anchors,
+                    workers=workers,
+                )
+    except KeyboardInterrupt as exc:
+        # the region is written whole or not at all: a rerun is the resume
+        raise Interrupted(0) from exc
     if args.out is not None:
         out = Path(args.out)
         if out.suffix.lower() == ".npz":

@@ -14,7 +14,10 @@ bar with points done, failed and the time left.
 A task function takes a task's JSON-able spec and returns an :class:`Outcome`; it must be
 importable by name (a module-level function) so that worker processes can unpickle it.
 An exception raised by the task function is recorded as a ``failed`` point with the
-exception's type and message as the reason; it never stops the sweep.
+exception's type and message as the reason; it never stops the sweep. Ctrl-C does (a
+``KeyboardInterrupt``, :mod:`gaitfsr.interrupts`): nothing is recorded for the points in
+progress, local workers are terminated, Dask futures cancelled, and the interrupt goes on
+to the caller.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import sys
 import time
 import traceback
 from collections import defaultdict, deque
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from types import TracebackType
@@ -38,6 +41,7 @@ import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.cache import PointCache, PointRecord, PointStatus, Task, _utc_now
+from gaitfsr.interrupts import ignore_sigint, sigint_ignored, terminate_workers
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,9 +77,11 @@ def execute_task(
 ) -> TaskValue:
     """Run one task (in whichever process the executor chose) and build its record.
 
-    Exceptions become ``failed`` records naming the exception. When ``cache_root`` is given
-    (the worker shares the cache's file system) the warm-start arrays and then the record
-    are stored here and then, and the second element of the return value is True.
+    Exceptions become ``failed`` records naming the exception; Ctrl-C (a
+    ``KeyboardInterrupt``, not an ``Exception``) passes, and nothing is stored. When
+    ``cache_root`` is given (the worker shares the cache's file system) the warm-start
+    arrays and then the record are stored here and then, and the second element of the
+    return value is True.
     """
     start = time.perf_counter()
     warm_out: Mapping[str, Any] | None = None
@@ -117,7 +123,7 @@ class TaskExecutor(Protocol):
 
     def run_unordered(
         self, calls: Sequence[Call], follow_up: FollowUp | None = None
-    ) -> Iterator[tuple[Call, TaskValue]]:
+    ) -> Generator[tuple[Call, TaskValue], None, None]:
         """Yield ``(call, execute_task(*call))`` in completion order.
 
         After each yield, ``follow_up(call, value)`` names calls that may start now (tasks
@@ -153,7 +159,7 @@ class SerialExecutor(_ContextMixin):
 
     def run_unordered(
         self, calls: Sequence[Call], follow_up: FollowUp | None = None
-    ) -> Iterator[tuple[Call, TaskValue]]:
+    ) -> Generator[tuple[Call, TaskValue], None, None]:
         queue = deque(calls)
         while queue:
             call = queue.popleft()
@@ -184,7 +190,8 @@ class ProcessPoolTaskExecutor(_ContextMixin):
 
     If a worker dies (a crash inside a native solver), the pool is rebuilt and the tasks
     that had not finished are submitted again, at most ``max_pool_restarts`` times; after
-    that the remaining tasks are recorded as failed with that reason.
+    that the remaining tasks are recorded as failed with that reason. The workers ignore
+    Ctrl-C; on an interrupt in this process they are terminated (:mod:`gaitfsr.interrupts`).
     """
 
     shares_filesystem = True
@@ -199,11 +206,13 @@ class ProcessPoolTaskExecutor(_ContextMixin):
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context)
+        return cf.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=self._context, initializer=ignore_sigint
+        )
 
     def run_unordered(
         self, calls: Sequence[Call], follow_up: FollowUp | None = None
-    ) -> Iterator[tuple[Call, TaskValue]]:
+    ) -> Generator[tuple[Call, TaskValue], None, None]:
         queue: deque[Call] = deque(calls)
         running: dict[cf.Future[TaskValue], Call] = {}
         restarts = 0
@@ -241,6 +250,13 @@ class ProcessPoolTaskExecutor(_ContextMixin):
                         if follow_up is not None:
                             queue.extend(follow_up(call, died))
                     return
+            except KeyboardInterrupt:
+                # Ctrl-C, here or thrown in by run_tasks: stop the workers mid-point (they
+                # store nothing unfinished), rather than wait for points nobody collects
+                if self._pool is not None:
+                    terminate_workers(self._pool)
+                self._pool = None
+                raise
             except BaseException:
                 if self._pool is not None:
                     self._pool.shutdown(wait=False, cancel_futures=True)
@@ -307,20 +323,21 @@ class DaskTaskExecutor(_ContextMixin):
             n = int(local_workers or 0)
             if n < 1:
                 raise InputError(f"--dask-local must be >= 1, got {local_workers!r}")
-            self._cluster = dist.LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=40,
-            )
+            with sigint_ignored():  # its workers inherit it: Ctrl-C is this process's
+                self._cluster = dist.LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
             self._client = dist.Client(self._cluster)
             self.shares_filesystem = True
             self._label = f"Dask LocalCluster, {n} worker(s)"
 
     def run_unordered(
         self, calls: Sequence[Call], follow_up: FollowUp | None = None
-    ) -> Iterator[tuple[Call, TaskValue]]:
+    ) -> Generator[tuple[Call, TaskValue], None, None]:
         as_completed: Any = importlib.import_module("distributed").as_completed
         call_of: dict[str, Call] = {}
         live: dict[str, Any] = {}
@@ -446,14 +463,21 @@ def run_tasks(
     computed: list[str] = []
     with _progress_bar(progress, description, len(unique), len(records)) as bar:
         stream = executor.run_unordered([call_for(t) for t in ready], follow_up)
-        for _call, (record, stored, warm) in stream:
-            if not stored:
-                if warm is not None:
-                    cache.put_warm(record.key, warm)
-                cache.put(record)
-            records[record.key] = record
-            computed.append(record.key)
-            bar.advance(record.status is PointStatus.FAILED)
+        try:
+            for _call, (record, stored, warm) in stream:
+                if not stored:
+                    if warm is not None:
+                        cache.put_warm(record.key, warm)
+                    cache.put(record)
+                records[record.key] = record
+                computed.append(record.key)
+                bar.advance(record.status is PointStatus.FAILED)
+        except KeyboardInterrupt as exc:
+            # Ctrl-C here, between two yields of the stream: hand it to the executor, so
+            # that it stops its workers as when Ctrl-C comes while it waits (a finished
+            # stream just raises it again)
+            stream.throw(exc)
+            raise
     return RunSummary(
         records=records,
         reused=len(unique) - len(todo),

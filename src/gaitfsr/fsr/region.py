@@ -45,7 +45,7 @@ from gaitfsr.fsr.problem import (
     base_expression,
 )
 from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
-from gaitfsr.interrupts import call_interruptibly
+from gaitfsr.interrupts import call_interruptibly, ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
@@ -712,7 +712,8 @@ def _limits_in_processes(
     One single-worker pool per limit, so that a worker that dies (a native crash, the
     out-of-memory killer) costs only its own unfinished points: those it had reported
     stand (without their trajectories), the rest come back ``failed`` with the reason,
-    and the other limit's points are kept."""
+    and the other limit's points are kept. The workers ignore Ctrl-C; on an interrupt here
+    they are terminated (:mod:`gaitfsr.interrupts`) and nothing is returned."""
     import concurrent.futures as cf
     import contextlib
     import queue as queue_module
@@ -724,7 +725,10 @@ def _limits_in_processes(
     reported: dict[Limit, list[FSRPoint]] = {limit: [] for limit in lims}
     with contextlib.ExitStack() as stack:
         done_points = stack.enter_context(context.Manager()).Queue()
-        pools = [stack.enter_context(cf.ProcessPoolExecutor(1, context)) for _ in lims]
+        pools = [
+            stack.enter_context(cf.ProcessPoolExecutor(1, context, initializer=ignore_sigint))
+            for _ in lims
+        ]
         futures = [
             pool.submit(_solve_limit_in_worker, job, limit, done_points)
             for pool, limit in zip(pools, lims, strict=True)
@@ -741,9 +745,14 @@ def _limits_in_processes(
                 if progress is not None:
                     progress(point)
 
-        while pending:  # the last pass drains what a finished worker put before returning
-            _, pending = cf.wait(pending, timeout=0.2)
-            drain()
+        try:
+            while pending:  # the last pass drains what a finished worker put before returning
+                _, pending = cf.wait(pending, timeout=0.2)
+                drain()
+        except KeyboardInterrupt:
+            for pool in pools:  # else leaving the pools would wait for both chains
+                terminate_workers(pool)
+            raise
         out: list[FSRPoint] = []
         for limit, future in zip(lims, futures, strict=True):
             try:

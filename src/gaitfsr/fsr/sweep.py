@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitfsr.errors import InputError
+from gaitfsr.errors import InputError, Interrupted
 from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.cache import (
     FORMULATION_VERSION,
@@ -589,20 +589,29 @@ def run_sweep(
     point_function: TaskFunction = solve_point,
     include_unperturbed: bool = False,
 ) -> SweepResult:
-    """Solve every boundary point of ``conditions`` not yet in ``cache``, then fit."""
+    """Solve every boundary point of ``conditions`` not yet in ``cache``, then fit.
+
+    Ctrl-C raises :class:`~gaitfsr.errors.Interrupted` with the number of the sweep's
+    points in the cache (finished ones only; a rerun resumes from them).
+    """
     names = [c.name for c in conditions]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
         raise InputError(f"condition names must be unique; repeated: {dupes}")
     tasks, refs = build_tasks(conditions, settings)
-    summary = run_tasks(
-        tasks, point_function, cache, executor, retry_failed=retry_failed, progress=progress
-    )
-    rows = point_rows(refs, summary.records)
-    if settings.chains and settings.refine:
-        rows, summary = _refine_rows(
-            conditions, settings, rows, summary, cache, executor, point_function, progress
+    try:
+        summary = run_tasks(
+            tasks, point_function, cache, executor, retry_failed=retry_failed, progress=progress
         )
+        rows = point_rows(refs, summary.records)
+        if settings.chains and settings.refine:
+            rows, summary = _refine_rows(
+                conditions, settings, rows, summary, cache, executor, point_function, progress
+            )
+    except KeyboardInterrupt as exc:
+        stored = set(cache.keys())
+        kept = sum(key in stored for key in dict.fromkeys(t.key for t in tasks))
+        raise Interrupted(kept) from exc
     fits = condition_fits(conditions, rows)
     models = kind_models(fits, include_unperturbed=include_unperturbed)
     return SweepResult(
