@@ -24,6 +24,8 @@ from gaitfsr.fsr.cache import PointCache
 from gaitfsr.fsr.collocation import HermiteSimpson
 from gaitfsr.interrupts import call_interruptibly
 
+pytestmark = pytest.mark.usefixtures("python_sigint")
+
 
 class SigintAtIteration(ca.Callback):  # type: ignore[misc]
     """IPOPT's iteration callback: sends SIGINT to this process at iteration ``at``."""

@@ -75,6 +75,7 @@ class SlowJob(region._LimitJob):
         return []
 
 
+@pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_in_the_caller_terminates_both_limits_workers(tmp_path: Path) -> None:
     job = SlowJob(
         winter(), NO_PERTURBATION, FSRFormulation(), XS, 10, SolverOptions(), False, False,
