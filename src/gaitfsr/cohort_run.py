@@ -353,8 +353,8 @@ def run_trials(
                 finish(_run_one(fn, row, record_path(out, row).parent))
         else:
             _run_pool(pending, out, fn, min(n_workers, len(pending)), finish)
-    except KeyboardInterrupt as exc:
-        raise Interrupted(sum(r.ok for r in results.values()), "trials") from exc
+    except KeyboardInterrupt as exc:  # kept: what a rerun will reuse
+        raise Interrupted(sum(_load_saved(out, r) is not None for r in todo), "trials") from exc
     return CohortRun(tuple(results[r.key] for r in todo), out)
 
 
