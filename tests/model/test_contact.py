@@ -16,6 +16,7 @@ from gaitfsr.errors import InputError
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.backend import CASADI
 from gaitfsr.model.contact import (
+    CLAMP_FLOOR_N,
     ContactParameters,
     FrictionModel,
     NormalClamp,
@@ -98,11 +99,13 @@ def test_force_is_continuous_and_c1_across_the_cap() -> None:
     st.floats(-5.0, 5.0),
     st.integers(2, 40),
 )
-def test_normal_force_is_never_negative(h: float, vn: float, vt: float, n: int) -> None:
+def test_normal_force_never_pulls_beyond_the_clamp_floor(
+    h: float, vn: float, vt: float, n: int
+) -> None:
     p = _params(n_elements=n)
     f_t, f_n = element_forces(np.array([h]), np.array([vn]), np.array([vt]), p)
-    assert f_n[0] >= 0.0
-    assert abs(f_t[0]) <= p.mu_static * f_n[0] * (1 + 1e-9) + 1e-300
+    assert f_n[0] >= -CLAMP_FLOOR_N * (1 + 1e-6)  # rounding of S - (S + floor)
+    assert abs(f_t[0]) <= p.mu_static * abs(f_n[0]) * (1 + 1e-9) + 1e-300
 
 
 @settings(max_examples=200, deadline=None)
@@ -120,7 +123,7 @@ def test_clamp_removes_the_pulling_force_of_the_damping_term() -> None:
     raw = normal_force(np.array(0.01), np.array(1.0), _params(clamp="none"))
     clamped = normal_force(np.array(0.01), np.array(1.0), _params())
     assert raw < -50.0
-    assert 0.0 <= clamped < 1e-12
+    assert -CLAMP_FLOOR_N * (1 + 1e-6) <= clamped < 1e-12
     # Pressing or at rest: Eq. A1 exactly.
     h = np.array([0.002, 0.004, 0.0])
     v = np.array([-0.2, 0.0, -1.0])
@@ -184,6 +187,20 @@ def test_derivatives_are_smooth_where_the_solvers_look(rng: np.random.Generator)
             e[k] = step[k]
             fd = (np.asarray(fun(point + e)) - np.asarray(fun(point - e))).ravel() / (2 * step[k])
             np.testing.assert_allclose(fd, analytic[:, k], rtol=2e-4, atol=1e-4)
+
+
+def test_second_derivatives_stay_finite_high_above_the_ground() -> None:
+    # A foot a metre up gave NaN Hessians (0 x inf) that stopped IPOPT; the clamp's floor
+    # bounds its curvature by (100 g)^2 / CLAMP_FLOOR_N.
+    p = _params()
+    x = ca.SX.sym("x", 2)
+    f_n = normal_force(x[0], x[1], p, xp=CASADI)
+    hess = ca.Function("contact_hessian", [x], [ca.hessian(f_n, x)[0]])
+    for h in (0.0, 0.01, 0.02, 0.05, 0.1, 0.3, 0.6, 1.0, 2.0):
+        for v in (-2.0, -1e-3, 0.0, 1e-3, 2.0):
+            values = np.asarray(hess([h, v]))
+            assert np.all(np.isfinite(values)), (h, v)
+            assert np.all(np.abs(values) <= 1e4 / CLAMP_FLOOR_N + 1e10), (h, v)
 
 
 # --- Geometry ----------------------------------------------------------------------------

@@ -60,9 +60,13 @@ DEFAULT_TOTAL_AMPLITUDE_N = DEFAULT_N_ELEMENTS * ANDERSON_ELEMENT_AMPLITUDE_N
 #: continues linearly (C1), N: Simbody's default maximum normal force of one exponential
 #: spring (100 kN) times :data:`DEFAULT_N_ELEMENTS`, shared out like A (count-invariant).
 DEFAULT_TOTAL_FORCE_CAP_N = DEFAULT_N_ELEMENTS * 1.0e5
-#: Smallest spring force used as a divisor by the clamp (the spring term underflows to 0
-#: only ~0.65 m above the surface), N.
-_TINY_FORCE_N = 1e-300
+#: Force scale added to the spring force in the exponential clamp's exponent, N. Without
+#: it the clamp's curvature in the normal velocity, (100 g(p))^2 / S(p), grows without
+#: bound as S -> 0 (e^{150 p}: 1e46 at 0.6 m), and CasADi's Hessians of a foot well above
+#: the ground were NaN (0 x inf), which stopped IPOPT with ``StanceHeel.BODY_MODEL``. With
+#: it the curvature stays below (100 g)^2 / floor and a separating element may pull by at
+#: most this much (~1e-9 body weights): nothing a simulation or a cost can notice.
+CLAMP_FLOOR_N = 1e-6
 
 #: Brown & McPhee (2016) friction: static and dynamic coefficients (Simbody/OpenSim
 #: exponential-spring defaults by F. C. Anderson: mu_s = 0.7, mu_k = 0.5).
@@ -78,8 +82,9 @@ class NormalClamp(Enum):
     """How the non-physical pulling force of Eq. A1's damping term is handled."""
 
     #: With ``S`` the spring term and ``D`` the damping term of Eq. A1: ``F = S + D`` when
-    #: ``D >= 0`` (approaching or at rest: Eq. A1 exactly), ``F = S e^{D/S}`` when ``D < 0``
-    #: (separating): always > 0, C1 in the velocity, still dissipative, and -> 0 in the air.
+    #: ``D >= 0`` (approaching or at rest: Eq. A1 exactly), ``F = S + S'(e^{D/S'} - 1)``
+    #: with ``S' = S + CLAMP_FLOOR_N`` when ``D < 0`` (separating): never below
+    #: ``-CLAMP_FLOOR_N``, C1 in the velocity, still dissipative, and -> 0 in the air.
     EXPONENTIAL = "exponential"
     #: Eq. A1 verbatim: the damping term may pull the foot toward the ground.
     NONE = "none"
@@ -305,8 +310,9 @@ def normal_force(
     damping = -params.damping_n_s_per_m * normal_velocity_m_s * damping_gate(height_m, params, xp)
     if params.clamp is NormalClamp.NONE:
         return spring + damping
-    pulling = xp.fmin(damping, 0.0) / xp.fmax(spring, _TINY_FORCE_N)
-    return spring + xp.fmax(damping, 0.0) + spring * (xp.exp(pulling) - 1.0)
+    scale = spring + CLAMP_FLOOR_N
+    pulling = xp.fmin(damping, 0.0) / scale
+    return spring + xp.fmax(damping, 0.0) + scale * (xp.exp(pulling) - 1.0)
 
 
 def friction_coefficient(
