@@ -230,3 +230,107 @@ def test_cli_solver_evolutionary_beyond_g(capsys: pytest.CaptureFixture[str]) ->
     assert data["inputs"]["solver"] == "evolutionary"
     assert data["points"][0]["status"] == "infeasible"
     assert "g" in data["points"][0]["message"]
+
+
+class _ResidualFloorToy:
+    """A stand-in for :class:`evo.SwingEvaluator` with the failure the fixed-weight GA
+    showed on the body: v_nd(0) = z0, feasible for z0 >= 0.3 (term 7), and a penalty
+    residual (term 11) that is smallest at the conservative z0 = 0.8 and still inside its
+    tolerance everywhere, so that Eq. 3.3's optimum at the given weights is z0 = 0.8."""
+
+    def __init__(self, settings: evo.GASettings) -> None:
+        self.settings = settings
+        self.context = evo.CostContext(
+            True, _limits(), settings, FL, V_SCALE, 80 * 9.81, 1.8, soft_contact=True
+        )
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        n = self.settings.n_variables
+        return np.zeros(n), np.ones(n)
+
+    def initial_population(self, x_nd: float, rng: np.random.Generator) -> np.ndarray:
+        n = self.settings.n_variables
+        return np.clip(0.9 + 0.05 * rng.standard_normal((self.settings.population, n)), 0, 1)
+
+    def evaluate(self, z: np.ndarray, x_nd: float) -> dict[str, np.ndarray]:
+        n = z.shape[0]
+        v = z[:, 0]
+        terms = np.zeros((n, 12))
+        terms[:, 0] = v
+        short = np.maximum(0.3 - v, 0.0)  # COM short of the stance heel, in FL
+        terms[:, 6] = short**2
+        terms[:, 10] = 0.2 * (v - 0.8) ** 2 + 1e-3 * np.sum((z[:, 1:] - 0.5) ** 2, axis=1)
+        bad = np.zeros(n, dtype=bool)
+        return {
+            "cost": evo.penalized_cost(terms, bad, self.context),
+            "terms": terms,
+            "v0_nd": v,
+            "t_f_s": np.full(n, 0.5),
+            "feasible": short * FL <= evo.FeasibilityTolerances().position_m,
+            "diverged": bad,
+            "violation_position_m": short * FL,
+        }
+
+
+def test_adaptive_penalty_reaches_the_constraint_the_fixed_weights_stop_short_of() -> None:
+    found = {}
+    for search in (evo.Search.GA_ADAPTIVE, evo.Search.GA_FIXED):
+        s = evo.GASettings(
+            population=16, max_generations=80, stall_generations=10**6, search=search
+        )
+        toy = _ResidualFloorToy(s)
+        point = evo.solve_boundary_point(
+            BODY,
+            NO_PERTURBATION,
+            -1.5,
+            "lower",
+            s,
+            True,
+            _limits(),
+            evaluator=toy,  # type: ignore[arg-type]
+        )
+        assert point.status is PointStatus.SOLVED and point.v_nd is not None
+        found[search] = point
+    adaptive, fixed = found[evo.Search.GA_ADAPTIVE], found[evo.Search.GA_FIXED]
+    assert adaptive.v_nd is not None and fixed.v_nd is not None
+    # the constrained optimum: v = 0.3 less the tolerance (0.01 m = 0.038 FL)
+    optimum = 0.3 - evo.FeasibilityTolerances().position_m / FL
+    assert adaptive.v_nd == pytest.approx(optimum, abs=0.05)
+    assert min(h.penalty_factor for h in adaptive.history) < 0.1
+    # the fixed weights hold the population near their optimum, 0.8 - 1 / (2 w11 0.2):
+    # its most extreme feasible swing is a stray offspring, far from the constraint
+    assert fixed.v_nd > adaptive.v_nd + 0.15
+    assert all(h.penalty_factor == 1.0 for h in fixed.history)
+
+
+def test_penalty_factor_follows_the_feasibility_of_the_best() -> None:
+    factor = evo._PenaltyFactor(evo.AdaptivePenalty(window=2, decrease=2.0, increase=4.0))
+    factor.update(True)
+    assert factor.value == 1.0  # not a full window yet
+    factor.update(True)
+    assert factor.value == 0.5
+    factor.update(False)
+    assert factor.value == 0.5  # mixed window: unchanged
+    factor.update(False)
+    assert factor.value == 1.0  # capped at the given weights (maximum 1)
+    for _ in range(40):
+        factor.update(True)
+    assert factor.value == evo.AdaptivePenalty().minimum
+
+
+def test_settings_with_a_search_round_trip() -> None:
+    s = evo.GASettings(search="cma-es-adaptive", adaptive=evo.AdaptivePenalty(window=5))
+    assert s.search is evo.Search.CMA_ES_ADAPTIVE
+    again = evo.GASettings.from_dict(json_round_trip(s.to_dict()))
+    assert again == s
+    with pytest.raises(Exception, match="search"):
+        evo.GASettings(search="simulated-annealing")
+    with pytest.raises(Exception, match="adaptive"):
+        evo.GASettings(adaptive=evo.AdaptivePenalty(decrease=2.0, increase=2.0))
+
+
+def json_round_trip(data: dict[str, object]) -> dict[str, object]:
+    import json
+
+    loaded: dict[str, object] = json.loads(json.dumps(data))
+    return loaded

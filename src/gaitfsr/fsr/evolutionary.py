@@ -74,6 +74,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
+from enum import Enum
 from typing import Any
 
 import casadi as ca
@@ -152,14 +153,65 @@ class FeasibilityTolerances:
     heel_height_m: float = 0.02
 
 
+class Search(Enum):
+    """How the evolutionary solver searches the decision vector (docs/evolutionary.md).
+
+    ``GA_ADAPTIVE`` (default): pymoo's genetic algorithm on Eq. 3.3 / 3.4 whose
+    constraint terms (2-7, 9-11) carry a common factor adapted from generation to
+    generation (Hadj-Alouane & Bean 1997): down while the generation's best swing is
+    feasible, up while it is not; every survivor is re-ranked at the current factor.
+    ``GA_FIXED``: the same GA on the cost with the weights as given (the
+    reconstruction's first search). ``CMA_ES_ADAPTIVE``: CMA-ES (Hansen 2016, the
+    ``cma`` package) with the adaptive factor, kept for comparison.
+    """
+
+    GA_ADAPTIVE = "ga-adaptive"
+    GA_FIXED = "ga-fixed"
+    CMA_ES_ADAPTIVE = "cma-es-adaptive"
+
+    @classmethod
+    def parse(cls, name: str | Search) -> Search:
+        if isinstance(name, Search):
+            return name
+        for m in cls:
+            if m.value == str(name).strip().lower():
+                return m
+        allowed = ", ".join(m.value for m in cls)
+        raise InputError(f"unknown GA search {name!r}; choose one of: {allowed}")
+
+
+@dataclass(frozen=True, slots=True)
+class AdaptivePenalty:
+    """The adaptive penalty factor of :attr:`Search.GA_ADAPTIVE` and ``CMA_ES_ADAPTIVE``.
+
+    The rule of Hadj-Alouane & Bean (1997), as surveyed by Coello Coello (2002, Comput.
+    Methods Appl. Mech. Eng. 191:1245, §3.3): the factor is divided by ``decrease`` when
+    the best swing of each of the last ``window`` generations was feasible, multiplied by
+    ``increase`` when none was, and kept otherwise; ``decrease != increase`` so that it
+    does not cycle. Bounded to ``[minimum, maximum]``; it starts at 1 (the weights of
+    :class:`CostWeights`). The values are ours (the rule's authors leave them open).
+    """
+
+    window: int = 3
+    decrease: float = 1.5
+    increase: float = 2.0
+    minimum: float = 1e-3
+    maximum: float = 1.0
+
+
 @dataclass(frozen=True, slots=True)
 class GASettings:
-    """Budget, stopping rule and discretization of the evolutionary solver.
+    """Budget, stopping rule, search and discretization of the evolutionary solver.
 
-    ``population`` individuals for at most ``max_generations`` generations; stop early
-    when the best cost improves by less than ``ftol`` (relative) over ``stall_generations``.
-    ``n_nodes`` excitation nodes per joint over ``[0, T_max]``; RK4 step ``dt_s``; cost
-    terms sampled every ``sample_stride`` steps. ``seed`` makes a run reproducible.
+    ``population`` individuals per generation for at most ``max_generations`` generations
+    (the first one is the seeded initial population). Early stop: with a fixed-weight
+    search, when the best cost improves by less than ``ftol`` (relative) over
+    ``stall_generations``; with the adaptive one, whose cost moves with its penalty
+    factor, when the most extreme feasible v_nd(0) moves by less than ``stall_v_nd`` over
+    ``stall_generations``. ``n_nodes`` excitation nodes per joint over ``[0, T_max]``; RK4
+    step ``dt_s``; cost terms sampled every ``sample_stride`` steps. ``seed`` makes a run
+    reproducible. ``sigma0``: CMA-ES's initial step, as a fraction of each variable's
+    range (the initial population's spread).
     """
 
     population: int = 64
@@ -174,8 +226,13 @@ class GASettings:
     max_initial_speed_rad_s: float = 6.0
     weights: CostWeights = field(default_factory=CostWeights)
     tolerances: FeasibilityTolerances = field(default_factory=FeasibilityTolerances)
+    search: Search = Search.GA_ADAPTIVE
+    adaptive: AdaptivePenalty = field(default_factory=AdaptivePenalty)
+    stall_v_nd: float = 1e-3
+    sigma0: float = 0.1
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "search", Search.parse(self.search))
         if self.population < 8 or self.max_generations < 1 or self.n_nodes < 2:
             raise InputError(
                 "GA settings: population >= 8, max_generations >= 1 and n_nodes >= 2 are "
@@ -183,19 +240,36 @@ class GASettings:
             )
         if not 0 < self.dt_s <= 0.005:
             raise InputError(f"GA settings: dt_s must lie in (0, 0.005] s, got {self.dt_s}")
+        if not 0 < self.sigma0 <= 0.5:
+            raise InputError(f"GA settings: sigma0 must lie in (0, 0.5], got {self.sigma0}")
+        a = self.adaptive
+        if a.window < 1 or a.decrease <= 1 or a.increase <= 1 or a.decrease == a.increase:
+            raise InputError(
+                "GA settings: the adaptive penalty needs window >= 1 and two different "
+                f"factors > 1, got {a.window}, {a.decrease}, {a.increase}"
+            )
+        if not 0 < a.minimum <= 1 <= a.maximum:
+            raise InputError(
+                f"GA settings: adaptive penalty bounds must contain 1, got {a.minimum}, {a.maximum}"
+            )
 
     @property
     def n_variables(self) -> int:
         return N_ANGLES + NQ + NJ * self.n_nodes
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        d = asdict(self)
+        d["search"] = self.search.value
+        return d
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> GASettings:
         d = dict(data)
         d["weights"] = CostWeights(**dict(d.get("weights", {})))
         d["tolerances"] = FeasibilityTolerances(**dict(d.get("tolerances", {})))
+        d["adaptive"] = AdaptivePenalty(**dict(d.get("adaptive", {})))
+        if "search" in d:
+            d["search"] = Search.parse(d["search"])
         return cls(**d)
 
 
@@ -551,6 +625,33 @@ class CostContext:
     soft_contact: bool
 
 
+#: Zero-based columns of the constraint terms of Eq. 3.3 / 3.4 (terms 2-7 and 9-11), the
+#: ones an adaptive penalty factor scales; terms 1 (v_nd), 8 and 12 (regularization) keep
+#: their weights.
+CONSTRAINT_TERMS = (1, 2, 3, 4, 5, 6, 8, 9, 10)
+#: The cost of a diverged simulation.
+DIVERGED_COST = 1e6
+
+
+def weight_vector(ctx: CostContext, penalty_factor: float = 1.0) -> FloatArray:
+    """w1..w12 as applied: strict contact multiplies w3 by 100, and ``penalty_factor``
+    multiplies every constraint term's weight (:data:`CONSTRAINT_TERMS`)."""
+    weights = ctx.settings.weights.vector().copy()
+    if not ctx.soft_contact:
+        weights[2] *= 100.0  # strict: the toe reaction's penalty outweighs all else
+    weights[list(CONSTRAINT_TERMS)] *= penalty_factor
+    return weights
+
+
+def penalized_cost(
+    terms: FloatArray, bad: npt.NDArray[np.bool_], ctx: CostContext, penalty_factor: float = 1.0
+) -> FloatArray:
+    """Eq. 3.3 / 3.4 from its twelve unweighted terms (n, 12); diverged runs score
+    :data:`DIVERGED_COST`."""
+    cost = terms @ weight_vector(ctx, penalty_factor)
+    return np.asarray(np.where(bad, DIVERGED_COST, cost), dtype=float)
+
+
 def swing_cost(
     sig: FloatArray, t: FloatArray, bad: npt.NDArray[np.bool_], ctx: CostContext
 ) -> dict[str, FloatArray]:
@@ -615,12 +716,7 @@ def _swing_cost(
     mean = (phi * mask).sum(axis=0) / count
     sd = np.sqrt(((phi - mean[None]) ** 2 * mask).sum(axis=0) / count)
     terms[:, 11] = t_f * sd.sum(axis=0)
-    weights = s.weights.vector()
-    if not ctx.soft_contact:
-        weights = weights.copy()
-        weights[2] *= 100.0  # strict: the toe reaction's penalty outweighs all else
-    cost = terms @ weights
-    cost = np.where(bad, 1e6, cost)
+    cost = penalized_cost(terms, bad, ctx)
     tol = s.tolerances
     violations = {
         "terminal_velocity_nd": terms[:, 1],
@@ -651,6 +747,7 @@ def _swing_cost(
         "v0_nd": v0,
         "t_f_s": t_f,
         "feasible": feasible,
+        "diverged": np.asarray(bad, dtype=bool),
         **{f"violation_{k}": v for k, v in violations.items()},
     }
 
@@ -675,13 +772,17 @@ def _set(q: FloatArray, segment: Segment, value: npt.ArrayLike) -> FloatArray:
 
 @dataclass(frozen=True, slots=True)
 class GAProgress:
-    """The best individual after each generation: for the GA-vs-collocation benchmark."""
+    """After each generation: the lowest cost at the given weights so far, the most
+    extreme feasible v_nd(0) so far (for the GA-vs-collocation benchmark)."""
 
     generation: int
     evaluations: int
     elapsed_s: float
     best_cost: float
     best_feasible_v_nd: float | None
+    #: The adaptive search's factor on the constraint terms in this generation (1: the
+    #: weights as given).
+    penalty_factor: float = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -761,11 +862,6 @@ def solve_boundary_point(
     evaluator: SwingEvaluator | None = None,
 ) -> EvolutionaryPoint:
     """The extreme v_nd(0) at ``x_nd`` found by the GA (Eq. 3.3 lower / Eq. 3.4 upper)."""
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.core.problem import Problem
-    from pymoo.optimize import minimize
-    from pymoo.termination.default import DefaultSingleObjectiveTermination
-
     if limit not in ("lower", "upper"):
         raise InputError(f"limit must be 'lower' or 'upper', got {limit!r}")
     if not math.isfinite(x_nd):
@@ -779,67 +875,30 @@ def solve_boundary_point(
             x_nd, limit, PointStatus.INFEASIBLE, reason, None, 0.0, 0, 0, None, math.nan, (), ()
         )
     ev = evaluator or SwingEvaluator(body, perturbation, limit == "lower", lim, s, soft_contact)
-    lo, hi = ev.bounds()
-    history: list[GAProgress] = []
-    best: dict[str, Any] = {"v": None, "row": None, "cost": math.inf}
-    evaluations = [0]
-
-    class _SwingProblem(Problem):  # type: ignore[misc]
-        def __init__(self) -> None:
-            super().__init__(n_var=s.n_variables, n_obj=1, xl=lo, xu=hi)
-
-        def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kw: Any) -> None:
-            z = np.asarray(x, dtype=float)
-            scores = _evaluate_padded(ev, z, x_nd, s.population)
-            evaluations[0] += z.shape[0]
-            out["F"] = scores["cost"][:, None]
-            feasible = np.flatnonzero(scores["feasible"])
-            if feasible.size:
-                v = scores["v0_nd"][feasible]
-                k = feasible[int(np.argmin(v) if limit == "lower" else np.argmax(v))]
-                better = best["v"] is None or (
-                    v.min() < best["v"] if limit == "lower" else v.max() > best["v"]
-                )
-                if better:
-                    best["v"] = float(scores["v0_nd"][k])
-                    best["row"] = {key: np.asarray(val)[k] for key, val in scores.items()}
-            k_min = int(np.argmin(scores["cost"]))
-            if float(scores["cost"][k_min]) < best["cost"]:
-                best["cost"] = float(scores["cost"][k_min])
-                best["closest"] = {key: np.asarray(val)[k_min] for key, val in scores.items()}
-            history.append(
-                GAProgress(
-                    len(history),
-                    evaluations[0],
-                    time.perf_counter() - start,
-                    best["cost"],
-                    best["v"],
-                )
-            )
-
-    sampling = ev.initial_population(x_nd, np.random.default_rng(s.seed))
-    algorithm = GA(pop_size=s.population, sampling=sampling, eliminate_duplicates=True)
-    termination = DefaultSingleObjectiveTermination(
-        ftol=s.ftol, period=s.stall_generations, n_max_gen=s.max_generations
-    )
-    minimize(_SwingProblem(), algorithm, termination, seed=s.seed, verbose=False)
+    tracker = _Tracker(ev, x_nd, limit == "lower", start)
+    if s.search is Search.CMA_ES_ADAPTIVE:
+        _run_cma_es(tracker)
+    else:
+        _run_pymoo_ga(tracker, adaptive=s.search is Search.GA_ADAPTIVE)
     elapsed = time.perf_counter() - start
-    generations = len(history)  # pymoo's n_gen already points at the next generation
-    row = best["row"]
+    history = tracker.history
+    generations = len(history)
+    evaluations = tracker.evaluations
+    row = tracker.best_row
     if row is None:
         return EvolutionaryPoint(
             x_nd,
             limit,
             PointStatus.FAILED,
-            f"GA: no feasible swing within the budget ({evaluations[0]} evaluations, "
-            f"{generations} generations); best cost {best['cost']:.4g}, its unmet "
-            f"constraints: {_unmet(best.get('closest') or {}, s.tolerances, soft_contact)}",
+            f"GA: no feasible swing within the budget ({evaluations} evaluations, "
+            f"{generations} generations); best cost {tracker.best_cost:.4g}, its unmet "
+            f"constraints: {_unmet(tracker.closest, s.tolerances, soft_contact)}",
             None,
             elapsed,
             generations,
-            evaluations[0],
+            evaluations,
             None,
-            float(best["cost"]),
+            float(tracker.best_cost),
             (),
             tuple(history),
         )
@@ -847,16 +906,210 @@ def solve_boundary_point(
         x_nd,
         limit,
         PointStatus.SOLVED,
-        f"GA: best feasible swing after {generations} generations ({evaluations[0]} evaluations)",
+        f"GA ({s.search.value}): best feasible swing after {generations} generations "
+        f"({evaluations} evaluations)",
         float(row["v0_nd"]),
         elapsed,
         generations,
-        evaluations[0],
+        evaluations,
         float(row["t_f_s"]),
         float(row["cost"]),
         tuple(float(v) for v in row["terms"]),
         tuple(history),
     )
+
+
+class _Tracker:
+    """Evaluates generations and keeps what every search reports: the most extreme
+    feasible swing, the lowest Eq. 3.3 / 3.4 cost at the given weights (the closest
+    swing, when none is feasible), and one :class:`GAProgress` per generation."""
+
+    def __init__(self, ev: SwingEvaluator, x_nd: float, lower: bool, start: float) -> None:
+        self.ev = ev
+        self.x_nd = x_nd
+        self.lower = lower
+        self.start = start
+        self.evaluations = 0
+        self.history: list[GAProgress] = []
+        self.best_v: float | None = None
+        self.best_row: dict[str, Any] | None = None
+        self.best_cost = math.inf
+        self.closest: dict[str, Any] = {}
+
+    def more_extreme(self, v: float, than: float | None) -> bool:
+        return than is None or (v < than if self.lower else v > than)
+
+    def evaluate(self, z: FloatArray, penalty_factor: float = 1.0) -> dict[str, FloatArray]:
+        """Score one generation (rows of ``z``) and record it."""
+        s = self.ev.settings
+        scores = _evaluate_padded(self.ev, z, self.x_nd, s.population)
+        self.evaluations += z.shape[0]
+        feasible = np.flatnonzero(scores["feasible"])
+        if feasible.size:
+            v = scores["v0_nd"][feasible]
+            k = feasible[int(np.argmin(v) if self.lower else np.argmax(v))]
+            if self.more_extreme(float(scores["v0_nd"][k]), self.best_v):
+                self.best_v = float(scores["v0_nd"][k])
+                self.best_row = {key: np.asarray(val)[k] for key, val in scores.items()}
+        k_min = int(np.argmin(scores["cost"]))
+        if float(scores["cost"][k_min]) < self.best_cost:
+            self.best_cost = float(scores["cost"][k_min])
+            self.closest = {key: np.asarray(val)[k_min] for key, val in scores.items()}
+        self.history.append(
+            GAProgress(
+                len(self.history),
+                self.evaluations,
+                time.perf_counter() - self.start,
+                self.best_cost,
+                self.best_v,
+                penalty_factor,
+            )
+        )
+        return scores
+
+    def stalled(self, generations: int, tol: float) -> bool:
+        """The most extreme feasible v_nd moved by less than ``tol`` over the last
+        ``generations`` generations (never before a feasible swing is found)."""
+        if len(self.history) <= generations or self.best_v is None:
+            return False
+        then = self.history[-1 - generations].best_feasible_v_nd
+        return then is not None and abs(self.best_v - then) < tol
+
+
+class _PenaltyFactor:
+    """The adaptive factor on the constraint terms (:class:`AdaptivePenalty`): updated
+    from whether each generation's best swing was feasible."""
+
+    def __init__(self, rule: AdaptivePenalty) -> None:
+        self.rule = rule
+        self.value = 1.0
+        self.best_was_feasible: list[bool] = []
+
+    def update(self, feasible: bool) -> None:
+        """Record a generation's best swing; set the factor for the next generation."""
+        self.best_was_feasible.append(feasible)
+        recent = self.best_was_feasible[-self.rule.window :]
+        if len(recent) < self.rule.window:
+            return
+        if all(recent):
+            self.value = max(self.value / self.rule.decrease, self.rule.minimum)
+        elif not any(recent):
+            self.value = min(self.value * self.rule.increase, self.rule.maximum)
+
+
+def _run_pymoo_ga(tracker: _Tracker, adaptive: bool) -> None:
+    """pymoo's single-objective GA (tournament selection, SBX crossover, polynomial
+    mutation, duplicate elimination). With ``adaptive``, survival ranks the merged
+    parents and offspring by the cost at the current penalty factor, recomputed from
+    their stored terms, so that no individual keeps a score from an older factor."""
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.core.problem import Problem
+    from pymoo.core.survival import Survival
+    from pymoo.optimize import minimize
+    from pymoo.termination.default import DefaultSingleObjectiveTermination
+    from pymoo.termination.max_gen import MaximumGenerationTermination
+
+    ev = tracker.ev
+    s = ev.settings
+    lo, hi = ev.bounds()
+    factor = _PenaltyFactor(s.adaptive)
+    # terms and divergence of every individual alive, by its decision vector
+    scored: dict[bytes, tuple[FloatArray, bool, bool]] = {}
+
+    class _SwingProblem(Problem):  # type: ignore[misc]
+        def __init__(self) -> None:
+            super().__init__(n_var=s.n_variables, n_obj=1, xl=lo, xu=hi)
+
+        def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kw: Any) -> None:
+            z = np.asarray(x, dtype=float)
+            scores = tracker.evaluate(z, factor.value)
+            for i, row in enumerate(z):
+                scored[row.tobytes()] = (
+                    scores["terms"][i],
+                    bool(scores["diverged"][i]),
+                    bool(scores["feasible"][i]),
+                )
+            diverged = np.asarray(scores["diverged"], dtype=bool)
+            out["F"] = penalized_cost(scores["terms"], diverged, ev.context, factor.value)[:, None]
+
+    class _AdaptiveSurvival(Survival):  # type: ignore[misc]
+        def __init__(self) -> None:
+            super().__init__(filter_infeasible=False)
+
+        def _do(self, problem: Any, pop: Any, *args: Any, n_survive: Any = None, **kw: Any) -> Any:
+            rows = [scored[np.asarray(x, dtype=float).tobytes()] for x in pop.get("X")]
+            terms = np.array([r[0] for r in rows])
+            diverged = np.array([r[1] for r in rows])
+            cost = penalized_cost(terms, diverged, ev.context, factor.value)
+            pop.set("F", cost[:, None])
+            order = np.argsort(cost, kind="stable")
+            survivors = pop[order[:n_survive]]
+            factor.update(rows[int(order[0])][2])
+            keep = {np.asarray(x, dtype=float).tobytes() for x in survivors.get("X")}
+            for key in list(scored):
+                if key not in keep:
+                    del scored[key]
+            if tracker.stalled(s.stall_generations, s.stall_v_nd):
+                kw["algorithm"].termination.force_termination = True
+            return survivors
+
+    sampling = ev.initial_population(tracker.x_nd, np.random.default_rng(s.seed))
+    if adaptive:
+        algorithm = GA(
+            pop_size=s.population,
+            sampling=sampling,
+            eliminate_duplicates=True,
+            survival=_AdaptiveSurvival(),
+        )
+        termination: Any = MaximumGenerationTermination(s.max_generations)
+    else:
+        algorithm = GA(pop_size=s.population, sampling=sampling, eliminate_duplicates=True)
+        termination = DefaultSingleObjectiveTermination(
+            ftol=s.ftol, period=s.stall_generations, n_max_gen=s.max_generations
+        )
+    minimize(_SwingProblem(), algorithm, termination, seed=s.seed, verbose=False)
+
+
+def _run_cma_es(tracker: _Tracker) -> None:
+    """CMA-ES on the decision vector scaled to the unit box, started from the best swing
+    of the seeded initial population, on the cost at the adaptive penalty factor.
+
+    CMA-ES ranks, so a generation's ranking is all that the factor changes. Its own
+    stopping rules on function values are off (the adaptive cost is not stationary); the
+    ones on the search distribution (step size, conditioning) stay on.
+    """
+    import cma
+
+    ev = tracker.ev
+    s = ev.settings
+    lo, hi = ev.bounds()
+    span = hi - lo
+    factor = _PenaltyFactor(s.adaptive)
+    first = ev.initial_population(tracker.x_nd, np.random.default_rng(s.seed))
+    scores = tracker.evaluate(first)
+    best = int(np.argmin(scores["cost"]))
+    factor.update(bool(scores["feasible"][best]))
+    options = {
+        "bounds": [0.0, 1.0],
+        "popsize": s.population,
+        "seed": s.seed,
+        "verbose": -9,
+        "tolfun": 0.0,
+        "tolfunhist": 0.0,
+        "tolflatfitness": 10**9,
+        "tolstagnation": 10**9,
+    }
+    x0 = np.clip((first[best] - lo) / span, 0.0, 1.0)
+    es = cma.CMAEvolutionStrategy(x0, s.sigma0, options)
+    while len(tracker.history) < s.max_generations and not es.stop():
+        unit = np.asarray(es.ask(), dtype=float)
+        scores = tracker.evaluate(lo + np.clip(unit, 0.0, 1.0) * span, factor.value)
+        diverged = np.asarray(scores["diverged"], dtype=bool)
+        ranked = penalized_cost(scores["terms"], diverged, ev.context, factor.value)
+        factor.update(bool(scores["feasible"][int(np.argmin(ranked))]))
+        es.tell(list(unit), ranked.tolist())
+        if tracker.stalled(s.stall_generations, s.stall_v_nd):
+            break
 
 
 def _unmet(scores: Mapping[str, Any], tol: FeasibilityTolerances, soft_contact: bool) -> str:
