@@ -312,8 +312,11 @@ def test_penalty_factor_follows_the_feasibility_of_the_best() -> None:
     factor.update(False)
     assert factor.value == 0.5  # mixed window: unchanged
     factor.update(False)
-    assert factor.value == 1.0  # capped at the given weights (maximum 1)
-    for _ in range(40):
+    assert factor.value == 2.0
+    for _ in range(20):
+        factor.update(False)
+    assert factor.value == evo.AdaptivePenalty().maximum
+    for _ in range(60):
         factor.update(True)
     assert factor.value == evo.AdaptivePenalty().minimum
 

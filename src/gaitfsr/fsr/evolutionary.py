@@ -196,7 +196,7 @@ class AdaptivePenalty:
     decrease: float = 1.5
     increase: float = 2.0
     minimum: float = 1e-3
-    maximum: float = 1.0
+    maximum: float = 1e3
 
 
 @dataclass(frozen=True, slots=True)
