@@ -61,8 +61,6 @@ FULL_RUNS = (
 )
 QUICK_RUNS = (GARun(-1.5, "lower", 1, 16, 6), GARun(-1.5, "upper", 1, 16, 6))
 POSITIONS = (-2.0, -1.5, -1.0)
-#: Budgets at which the table reads each curve.
-TABLE_BUDGETS = (4000, 8000, 16000, 32000)
 
 
 def _formulation() -> Any:
@@ -177,18 +175,8 @@ def thesis_values() -> dict[str, dict[str, dict[float, float]]]:
     return out
 
 
-def best_at(record: dict[str, Any], budget: int) -> float | None:
-    """The most extreme feasible v_nd within ``budget`` swings (None: none yet)."""
-    best = None
-    for n, v in zip(record["evaluations"], record["best_feasible_v_nd"], strict=True):
-        if n > budget:
-            break
-        best = v
-    return best
-
-
 def _fmt(v: float | None) -> str:
-    return "none feasible" if v is None else f"{v:.3f}"
+    return "no feasible swing" if v is None else f"{v:.3f}"
 
 
 def table(
@@ -196,23 +184,30 @@ def table(
     colloc: dict[tuple[float, str], float | None],
     thesis: dict[str, dict[str, dict[float, float]]],
 ) -> str:
+    """One row per run: its first feasible swing, its best one within the budget and
+    when it was found, beside collocation and the thesis."""
     lines = [
-        "| x_nd | limit | search | seed | budget (swings) | best feasible v_nd "
-        "| collocation v_nd | thesis v_nd (T2 vert. / rot.) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| x_nd | limit | search | seed | budget (swings) | first feasible: swings, v_nd "
+        "| best feasible v_nd | found by (swings) | collocation v_nd "
+        "| thesis v_nd (T2 vert. / rot.) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for run, rec in runs:
-        budgets = [b for b in TABLE_BUDGETS if b <= rec["evaluations"][-1]]
-        if not budgets or budgets[-1] < rec["evaluations"][-1]:
-            budgets.append(int(rec["evaluations"][-1]))
+        evals, best = rec["evaluations"], rec["best_feasible_v_nd"]
+        first = next((k for k, v in enumerate(best) if v is not None), None)
+        if first is None:
+            first_cell, found = "none", ""
+        else:
+            first_cell = f"{evals[first]:,}, {best[first]:.3f}"
+            found = f"{evals[next(k for k, v in enumerate(best) if v == best[-1])]:,}"
         th = f"{thesis['vertical'][run.limit][run.x_nd]:.3f} / "
         th += f"{thesis['rotation'][run.limit][run.x_nd]:.3f}"
-        for b in budgets:
-            lines.append(
-                f"| {run.x_nd:g} | {run.limit} | {run.search} | {run.seed} | {b:,} "
-                f"| {_fmt(best_at(rec, b))} | {_fmt(colloc.get((run.x_nd, run.limit)))} "
-                f"| {th} |"
-            )
+        col = colloc.get((run.x_nd, run.limit))
+        lines.append(
+            f"| {run.x_nd:g} | {run.limit} | {run_label(run).rsplit(', seed', 1)[0]} "
+            f"| {run.seed} | {evals[-1]:,} | {first_cell} | {_fmt(best[-1])} | {found} "
+            f"| {'not solved' if col is None else f'{col:.3f}'} | {th} |"
+        )
     return "\n".join(lines)
 
 
@@ -227,7 +222,7 @@ def figure(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), sharex=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0), sharex=True)
     colors = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
     for ax, limit in zip(axes, ("lower", "upper"), strict=True):
         for run, rec in runs:
@@ -238,26 +233,25 @@ def figure(
                 for n, v in zip(rec["evaluations"], rec["best_feasible_v_nd"], strict=True)
                 if v is not None
             ]
+            label = run_label(run)
+            if not pairs:
+                ax.plot([], [], " ", label=f"{label}: no feasible swing")
+                continue
             xs, ys = [n for n, _ in pairs], [v for _, v in pairs]
-            color = colors.get(run.seed, "k")
-            ax.step(xs, ys, where="post", color=color, lw=1.6, label=f"GA, seed {run.seed}")
-            # where the adaptive factor first leaves 1: up to here the fixed-weight GA
-            # (same seed) is the same search
-            part = next(
-                (
-                    (n, v)
-                    for n, v, f in zip(
-                        rec["evaluations"],
-                        rec["best_feasible_v_nd"],
-                        rec["penalty_factor"],
-                        strict=True,
-                    )
-                    if f < 1.0 and v is not None
-                ),
-                None,
+            xs.append(rec["evaluations"][-1])  # the curve runs to the end of the budget
+            ys.append(ys[-1])
+            fixed = run.search == "ga-fixed"
+            capped = run.max_factor <= 1.0
+            ax.step(
+                xs,
+                ys,
+                where="post",
+                color="0.35" if fixed else ("tab:purple" if capped else colors[run.seed]),
+                ls=":" if fixed else ("--" if capped else "-"),
+                lw=1.8,
+                label=label,
             )
-            if part is not None:
-                ax.plot(*part, marker="o", ms=5, mfc="white", color=color)
+            ax.plot(xs[0], ys[0], marker="o", ms=4, color="0.2")
         v_col = colloc.get((-1.5, limit))
         if v_col is not None:
             ax.axhline(v_col, color="k", lw=1.4, label=f"collocation optimum ({v_col:.3f})")
@@ -268,19 +262,26 @@ def figure(
         ax.set_xlabel("simulated swings (evaluations)")
         ax.set_ylabel("best feasible v_nd(0)")
         ax.set_xscale("log")
-        ax.set_xlim(100, 1.15 * max(rec["evaluations"][-1] for _, rec in runs))
+        ax.set_xlim(1000, 1.15 * max(rec["evaluations"][-1] for _, rec in runs))
         ax.grid(alpha=0.3)
-        ax.plot([], [], "o", ms=5, mfc="white", color="0.3", label="penalty factor first < 1")
-        ax.legend(fontsize=7.5, loc="best")
+        ax.plot([], [], "o", ms=4, color="0.2", label="first feasible swing of a run")
+        ax.legend(fontsize=7.5, loc="lower left" if limit == "lower" else "center right")
     fig.suptitle(
-        "GA (population 128) vs collocation on the same physics: body-model stance heel, "
-        "soft toe reaction, unperturbed",
+        "GA (population 128) and collocation on the same physics (thesis-literal formulation, "
+        "body-model stance heel, soft toe reaction, unperturbed)",
         fontsize=10,
     )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def run_label(run: GARun) -> str:
+    if run.search == "ga-fixed":
+        return f"fixed weights, seed {run.seed}"
+    cap = ", factor <= 1" if run.max_factor <= 1.0 else ""
+    return f"adaptive penalty{cap}, seed {run.seed}"
 
 
 def write_into_docs(text: str, path: Path) -> None:

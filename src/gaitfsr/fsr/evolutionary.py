@@ -62,10 +62,11 @@ graded signal for large violations, the linear bracket keeps small geometric vio
 The GA is pymoo's single-objective GA (simulated binary crossover, polynomial mutation,
 tournament selection) with a stated budget (:class:`GASettings`: population, at most
 ``max_generations``) and stopping rule (also stop when the best cost has improved by less
-than ``ftol`` over ``stall_generations`` generations). The best individual is accepted
-as a boundary point only if it satisfies the constraints within :class:`FeasibilityTolerances`
-(the thesis's penalty scores never tell whether a swing is feasible; a point is not
-reported as a number otherwise: status ``failed``, "no feasible swing within the budget").
+than ``ftol`` over ``stall_generations`` generations); :class:`Search` offers an adaptive
+penalty factor and CMA-ES instead. The answer is the most extreme v_nd(0) among all
+evaluated swings that satisfy the constraints within :class:`FeasibilityTolerances` (the
+thesis's penalty scores never tell whether a swing is feasible; a point is not reported
+as a number otherwise: status ``failed``, "no feasible swing within the budget").
 """
 
 from __future__ import annotations
@@ -156,13 +157,13 @@ class FeasibilityTolerances:
 class Search(Enum):
     """How the evolutionary solver searches the decision vector (docs/evolutionary.md).
 
-    ``GA_ADAPTIVE`` (default): pymoo's genetic algorithm on Eq. 3.3 / 3.4 whose
-    constraint terms (2-7, 9-11) carry a common factor adapted from generation to
-    generation (Hadj-Alouane & Bean 1997): down while the generation's best swing is
-    feasible, up while it is not; every survivor is re-ranked at the current factor.
-    ``GA_FIXED``: the same GA on the cost with the weights as given (the
-    reconstruction's first search). ``CMA_ES_ADAPTIVE``: CMA-ES (Hansen 2016, the
-    ``cma`` package) with the adaptive factor, kept for comparison.
+    ``GA_FIXED`` (default): pymoo's genetic algorithm on Eq. 3.3 / 3.4 with the weights
+    as given. ``GA_ADAPTIVE``: the same GA with a common factor on the constraint terms
+    (2-7, 9-11) adapted from generation to generation (Hadj-Alouane & Bean 1997): down
+    while the generation's best swing is feasible, up while it is not; every survivor is
+    re-ranked at the current factor. ``CMA_ES_ADAPTIVE``: CMA-ES (Hansen 2016, the ``cma``
+    package) with the adaptive factor. At x_nd = -1.5 neither alternative found more
+    extreme swings than the default (docs/evolutionary.md, "Search").
     """
 
     GA_ADAPTIVE = "ga-adaptive"
@@ -226,7 +227,7 @@ class GASettings:
     max_initial_speed_rad_s: float = 6.0
     weights: CostWeights = field(default_factory=CostWeights)
     tolerances: FeasibilityTolerances = field(default_factory=FeasibilityTolerances)
-    search: Search = Search.GA_ADAPTIVE
+    search: Search = Search.GA_FIXED
     adaptive: AdaptivePenalty = field(default_factory=AdaptivePenalty)
     stall_v_nd: float = 1e-3
     sigma0: float = 0.1
