@@ -320,10 +320,10 @@ def test_demo_quick_runs_the_whole_pipeline(
     assert "Spearman rho(p) per condition (Table 4)" in page
     fsr = payload["fsr"]
     assert fsr["status"] == "ok" and fsr["n_points"] == 2
-    # the collocation's lower limit at the toe is a backward velocity (v_nd < 0), as the
-    # thesis's (-0.263); the upper limit lies above it
+    # a toe-off of level walking at ~1.1 m/s (v_nd ~0.26 at x_nd ~-1.2: the shared
+    # treadmill recording, docs/events.md) lies between the two limits at x_nd = -1.25
     by_limit = {p["limit"]: p for p in fsr["points"]}
-    assert by_limit["lower"]["v_nd"] < 0 < by_limit["upper"]["v_nd"]
+    assert by_limit["lower"]["v_nd"] < 0.26 < by_limit["upper"]["v_nd"]
     assert set(payload["timings_s"]) == {"synthetic trials", "assess + cohort", "unperturbed FSR"}
 
 

@@ -14,7 +14,7 @@
    the thesis's 1.8 m / 80 kg body and compared with Table 2's unperturbed limits.
 
 ``quick=True`` (tests) uses three participants, shorter trials and one FSR position
-(both limits at the toe).
+(both limits at x_nd = -1.25, where walking's toe-off states lie).
 """
 
 from __future__ import annotations
@@ -45,13 +45,14 @@ class DemoSettings:
     workers: int | None = None
 
 
-#: Three positions (the fewest an Eq. 3.5 fit takes) on a 10-interval mesh: a full FSR
-#: grid (10 positions, 20 intervals) takes many minutes; `gaitfsr fsr compute` does it.
+#: Three positions (the fewest an Eq. 3.5 fit takes) where walking's toe-off states lie
+#: (x_nd -1.0 to -1.4, docs/events.md), on a 10-interval mesh: a full FSR grid (10
+#: positions, 20 intervals) takes minutes; `gaitfsr fsr compute` does it.
 FULL = DemoSettings(
-    n_participants=5, duration_s=30.0, fsr_positions_nd=(-1.0, -0.5, 0.0), fsr_mesh_intervals=10
+    n_participants=5, duration_s=30.0, fsr_positions_nd=(-1.5, -1.25, -1.0), fsr_mesh_intervals=10
 )
 QUICK = DemoSettings(
-    n_participants=3, duration_s=12.0, fsr_positions_nd=(0.0,), fsr_mesh_intervals=10
+    n_participants=3, duration_s=12.0, fsr_positions_nd=(-1.25,), fsr_mesh_intervals=10
 )
 
 
