@@ -86,3 +86,16 @@ def test_gravity_violation_reason() -> None:
     reason = vertical(0.05, 3.0).gravity_violation(0.8)
     assert reason is not None and "1.81 g" in reason
     assert vertical(0.05, 1.0).gravity_violation(0.8) is None
+
+
+def test_sinusoids_beyond_the_accepted_ranges_are_input_errors() -> None:
+    from gaitfsr.model.perturbation import MAX_AMPLITUDE_M, MAX_AMPLITUDE_RAD, MAX_FREQUENCY_HZ
+
+    Sinusoid(Axis.VERTICAL, MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ)  # the bounds themselves pass
+    Sinusoid(Axis.PITCH, MAX_AMPLITUDE_RAD, MAX_FREQUENCY_HZ)
+    with pytest.raises(InputError, match=r"amplitude \(m\) must be at most 0\.5 m"):
+        Sinusoid(Axis.VERTICAL, 1e9, 1.0)
+    with pytest.raises(InputError, match=r"amplitude \(deg\) must be at most 30 deg"):
+        Sinusoid(Axis.PITCH, math.radians(1e9), 1.0)
+    with pytest.raises(InputError, match=r"frequency_hz must be at most 20 Hz"):
+        Sinusoid(Axis.VERTICAL, 0.05, 1e9)

@@ -17,6 +17,41 @@ from gaitfsr.units import Normalization
 THESIS_HEIGHT_M = 1.8
 THESIS_MASS_KG = 80.0
 
+#: The one range of plausible bodies, used by every reader and command (flags, C3D
+#: metadata, cohort manifests, sweep condition files, the model itself): heights and
+#: masses of walking children and adults. Outside it Winter's table (§2.3.4) is not an
+#: anthropometry of anyone, and a value there is a unit mix-up (cm for m, g for kg) or a
+#: typo, not a body.
+HEIGHT_RANGE_M = (0.5, 2.5)
+MASS_RANGE_KG = (10.0, 300.0)
+
+
+def require_plausible_height(value: float, name: str = "height_m") -> float:
+    """``value`` as a float if it lies in :data:`HEIGHT_RANGE_M`, else an InputError
+    naming ``name`` (a flag, a column or a file's field) and the range."""
+    return _require_body_value(name, value, HEIGHT_RANGE_M, "m", "a height in metres")
+
+
+def require_plausible_mass(value: float, name: str = "mass_kg") -> float:
+    """``value`` as a float if it lies in :data:`MASS_RANGE_KG`, else an InputError."""
+    return _require_body_value(name, value, MASS_RANGE_KG, "kg", "a mass in kilograms")
+
+
+def _require_body_value(
+    name: str, value: float, bounds: tuple[float, float], unit: str, what: str
+) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be {what}, got {value!r}") from exc
+    low, high = bounds
+    if not low <= number <= high:  # also refuses NaN
+        raise InputError(
+            f"{name} must lie in [{low:g}, {high:g}] {unit} (a walking child or adult), "
+            f"got {value!r}; give {what}"
+        )
+    return number
+
 
 class StrengthProfile(Enum):
     """Joint-strength groups of Anderson, Madigan & Nussbaum (2007, J Biomech 40:3105)."""
@@ -192,13 +227,11 @@ def winter(
 ) -> BodyParameters:
     """Scale Winter's segment table to a body (thesis §2.3.4, §3.3.1).
 
-    Height must lie in (0.5, 2.5] m and mass in (10, 300] kg: outside these the table
-    is not an anthropometry of a walking adult or child.
+    Height and mass must lie in :data:`HEIGHT_RANGE_M` and :data:`MASS_RANGE_KG`: outside
+    these the table is not an anthropometry of a walking adult or child.
     """
-    height = require_finite_positive("height_m", height_m, "m")
-    mass = require_finite_positive("mass_kg", mass_kg, "kg")
-    require_in_range("height_m", height, 0.5, 2.5, "m")
-    require_in_range("mass_kg", mass, 10.0, 300.0, "kg")
+    height = require_plausible_height(height_m)
+    mass = require_plausible_mass(mass_kg)
     scale = require_finite_positive("strength_scale", strength_scale)
     require_in_range("strength_scale", scale, 0.05, 5.0)
     profile = StrengthProfile.parse(strength)

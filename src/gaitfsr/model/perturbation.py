@@ -8,15 +8,22 @@ as in Fig. 6b). A platform-fixed point p (platform coordinates) is in the lab at
     r(t) = pivot + (0, y_b(t)) + R(phi_b(t)) (p - pivot).
 
 Amplitudes are metres for vertical displacement and radians for rotation (Table 2).
+
+Perturbations come in through two codecs defined here, one for each file form: a JSON
+sum of sinusoids (:func:`perturbation_from_dict`) and a recorded track's CSV
+(:func:`read_track_csv`), used by ``fsr compute`` and the sweep's condition files alike.
 """
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -26,6 +33,46 @@ from gaitfsr.errors import InputError
 from gaitfsr.units import G
 
 FloatArray = npt.NDArray[np.float64]
+
+#: The largest perturbation accepted as input (half-amplitudes, the thesis's "±").
+#: Source: the thesis's conditions (§3.3.1, Table 1) reach ±15 cm, ±10° and 3 Hz; these
+#: bounds admit every one of them with margin (x3.3, x3, x6.7) and refuse what no
+#: platform produces (a unit slip such as mm for m, or 1e9), which would otherwise run
+#: for minutes or end as a failed computation instead of as bad input. docs/model.md.
+MAX_AMPLITUDE_M = 0.5
+MAX_AMPLITUDE_DEG = 30.0
+MAX_AMPLITUDE_RAD = math.radians(MAX_AMPLITUDE_DEG)
+MAX_FREQUENCY_HZ = 20.0
+
+
+def require_frequency_hz(value: float, name: str = "frequency_hz") -> float:
+    """``value`` if it is a frequency in [0, :data:`MAX_FREQUENCY_HZ`] Hz, else InputError."""
+    return _require_bounded(name, value, MAX_FREQUENCY_HZ, "Hz", "3 Hz")
+
+
+def require_amplitude_m(value: float, name: str = "amplitude (m)") -> float:
+    """``value`` if it is a vertical half-amplitude in [0, :data:`MAX_AMPLITUDE_M`] m."""
+    return _require_bounded(name, value, MAX_AMPLITUDE_M, "m", "±15 cm")
+
+
+def require_amplitude_deg(value: float, name: str = "amplitude (deg)") -> float:
+    """``value`` if it is a rotation half-amplitude in [0, :data:`MAX_AMPLITUDE_DEG`] deg."""
+    return _require_bounded(name, value, MAX_AMPLITUDE_DEG, "deg", "±10°")
+
+
+def _require_bounded(name: str, value: float, high: float, unit: str, thesis: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a number, got {value!r}") from exc
+    if number < 0:
+        raise InputError(f"{name} must be >= 0 {unit}, got {value!r}; put a sign in the phase")
+    if not number <= high:  # also refuses NaN
+        raise InputError(
+            f"{name} must be at most {high:g} {unit}, got {value!r} (the thesis's largest is "
+            f"{thesis}); check the value and its unit"
+        )
+    return number
 
 
 class PerturbationKind(Enum):
@@ -79,6 +126,11 @@ class Sinusoid:
             raise InputError(
                 f"amplitude must be >= 0, got {self.amplitude!r}: use phase_rad=pi to flip sign"
             )
+        require_frequency_hz(self.frequency_hz, "sinusoid frequency_hz")
+        if self.axis is Axis.VERTICAL:
+            require_amplitude_m(self.amplitude, "vertical sinusoid amplitude (m)")
+        elif self.amplitude > MAX_AMPLITUDE_RAD:  # compared in radians: no round trip
+            require_amplitude_deg(math.degrees(self.amplitude), "pitch sinusoid amplitude (deg)")
 
     @property
     def omega(self) -> float:
@@ -131,6 +183,17 @@ class RecordedTrack:
             raise InputError(
                 f"recorded track: time_s must be strictly increasing (sample {bad + 1} is not)"
             )
+        # the same bound as a sinusoid's, peak to peak: a track beyond it is a unit slip
+        for name, arr, span_max, unit, scale in (
+            ("vertical_m", y, 2 * MAX_AMPLITUDE_M, "m", 1.0),
+            ("pitch", p, 2 * MAX_AMPLITUDE_DEG, "deg", math.degrees(1.0)),
+        ):
+            span = float(np.ptp(arr)) * scale
+            if span > span_max:
+                raise InputError(
+                    f"recorded track: {name} spans {span:g} {unit}, more than the {span_max:g} "
+                    f"{unit} accepted (twice the largest half-amplitude); check the unit"
+                )
         object.__setattr__(self, "time_s", t - t[0])
         object.__setattr__(self, "vertical_m", y - y[0])
         object.__setattr__(self, "pitch_rad", p - p[0])
@@ -304,3 +367,164 @@ def recorded(
         np.asarray(pitch_rad, dtype=float),
     )
     return Perturbation(track=track, pivot_xy_m=pivot_xy_m)
+
+
+# --------------------------------------------------------------------------- file codecs
+
+#: Keys of a perturbation JSON file and of each of its sinusoids.
+PERTURBATION_KEYS = ("sinusoids", "pivot_xy_m")
+SINUSOID_KEYS = ("axis", "amplitude", "frequency_hz", "phase_rad")
+_JSON_SHAPE = (
+    '{"sinusoids": [{"axis": "vertical"|"pitch", "amplitude": m|rad, "frequency_hz": Hz, '
+    '"phase_rad": rad}], "pivot_xy_m": [x, y]}'
+)
+
+
+def _number_at(value: object, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"{where} must be a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InputError(f"{where} must be finite, got {value!r}")
+    return number
+
+
+def perturbation_from_dict(data: object, where: str = "perturbation") -> Perturbation:
+    """A sum of sinusoids from its JSON form (:data:`PERTURBATION_KEYS`); every field is
+    checked and a problem is an InputError naming ``where`` and the field.
+
+    A file that asks for no motion at all (no sinusoids, or only zero amplitudes or
+    frequencies) is refused: unperturbed walking is asked for by name, never by accident.
+    """
+    if not isinstance(data, Mapping):
+        raise InputError(f"{where}: expected a JSON object {_JSON_SHAPE}")
+    unknown = sorted(set(data) - set(PERTURBATION_KEYS))
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {unknown}; allowed: {list(PERTURBATION_KEYS)}")
+    items = data.get("sinusoids")
+    if not isinstance(items, list) or not items:
+        raise InputError(
+            f"{where}: 'sinusoids' must be a non-empty list {_JSON_SHAPE}; for unperturbed "
+            "walking ask for no perturbation (--perturbation none, kind none)"
+        )
+    parts = []
+    axes = ", ".join(repr(a.value) for a in Axis)
+    for i, item in enumerate(items):
+        at = f"{where}: sinusoids[{i}]"
+        if not isinstance(item, Mapping):
+            raise InputError(f"{at} must be an object with keys {list(SINUSOID_KEYS)}")
+        extra = sorted(set(item) - set(SINUSOID_KEYS))
+        missing = [k for k in SINUSOID_KEYS[:3] if k not in item]
+        if extra or missing:
+            raise InputError(
+                f"{at}: "
+                + (f"unknown key(s) {extra}" if extra else f"missing {missing}")
+                + f"; keys: {list(SINUSOID_KEYS)} (phase_rad optional)"
+            )
+        try:
+            axis = Axis(item["axis"])
+        except ValueError:
+            raise InputError(f"{at}.axis must be one of {axes}, got {item['axis']!r}") from None
+        amplitude = _number_at(item["amplitude"], f"{at}.amplitude")
+        frequency = _number_at(item["frequency_hz"], f"{at}.frequency_hz")
+        phase = _number_at(item.get("phase_rad", 0.0), f"{at}.phase_rad")
+        try:
+            parts.append(Sinusoid(axis, amplitude, frequency, phase))
+        except InputError as exc:
+            raise InputError(f"{at}: {exc}") from None
+    pivot = data.get("pivot_xy_m", [0.0, 0.0])
+    if not isinstance(pivot, list | tuple) or len(pivot) != 2:
+        raise InputError(f"{where}: pivot_xy_m must be two numbers [x, y] in metres, got {pivot!r}")
+    xy = (
+        _number_at(pivot[0], f"{where}: pivot_xy_m[0]"),
+        _number_at(pivot[1], f"{where}: pivot_xy_m[1]"),
+    )
+    perturbation = Perturbation(tuple(parts), pivot_xy_m=xy)
+    if perturbation.kind is PerturbationKind.NONE:
+        raise InputError(
+            f"{where}: every sinusoid has a zero amplitude or frequency, so the BOS would not "
+            "move; give one that moves, or ask for no perturbation (--perturbation none)"
+        )
+    return perturbation
+
+
+def read_perturbation_json(path: Path) -> Perturbation:
+    """A sum of sinusoids from a JSON file (:func:`perturbation_from_dict`)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"perturbation file {path}: cannot read it ({exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"perturbation file {path}: not UTF-8 text ({exc}); save it as UTF-8"
+        ) from exc
+    except json.JSONDecodeError as exc:
+        raise InputError(f"perturbation file {path}: not valid JSON ({exc})") from exc
+    return perturbation_from_dict(data, f"perturbation file {path}")
+
+
+#: Columns of a recorded track's CSV: time, vertical position and pitch (one of two units).
+TRACK_COLUMNS = ("time_s", "vertical_m", "pitch_rad|pitch_deg")
+
+
+def read_track_csv(path: Path) -> RecordedTrack:
+    """A recorded platform track: CSV with ``time_s``, ``vertical_m`` and ``pitch_rad`` or
+    ``pitch_deg`` (lines starting with ``#`` are comments; other columns are ignored).
+
+    Every problem (unreadable, not UTF-8, a missing column, a short row, a non-number) is an
+    InputError naming the file, and the line where there is one.
+    """
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            lines = [(i, ln) for i, ln in enumerate(handle, start=1) if not ln.startswith("#")]
+    except OSError as exc:
+        raise InputError(f"perturbation file {path}: cannot read it ({exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"perturbation file {path}: not UTF-8 text ({exc}); save it as UTF-8"
+        ) from exc
+    lines = [(i, ln) for i, ln in lines if ln.strip()]
+    reader = csv.reader(ln for _, ln in lines)
+    try:
+        table = list(reader)
+    except csv.Error as exc:
+        raise InputError(f"perturbation file {path}: not a CSV table ({exc})") from exc
+    if len(table) < 2:
+        raise InputError(f"perturbation file {path}: needs a header line and data rows")
+    header = [h.strip() for h in table[0]]
+    pitch_keys = [k for k in ("pitch_rad", "pitch_deg") if k in header]
+    if "time_s" not in header or "vertical_m" not in header or len(pitch_keys) != 1:
+        raise InputError(
+            f"perturbation file {path}: needs columns time_s, vertical_m and one of "
+            f"pitch_rad or pitch_deg; found {header}"
+        )
+    wanted = [header.index(k) for k in ("time_s", "vertical_m", pitch_keys[0])]
+    values = np.empty((len(table) - 1, 3))
+    for row_no, ((line, _), row) in enumerate(zip(lines[1:], table[1:], strict=True)):
+        if len(row) != len(header):
+            raise InputError(
+                f"perturbation file {path}: line {line} has {len(row)} cells, the header "
+                f"{len(header)}; give every row a value in every column"
+            )
+        for k, col in enumerate(wanted):
+            try:
+                values[row_no, k] = float(row[col])
+            except ValueError:
+                raise InputError(
+                    f"perturbation file {path}: line {line}, column {header[col]}: "
+                    f"{row[col]!r} is not a number"
+                ) from None
+    pitch = np.radians(values[:, 2]) if pitch_keys[0] == "pitch_deg" else values[:, 2]
+    try:
+        return RecordedTrack(values[:, 0], values[:, 1], pitch)
+    except InputError as exc:
+        raise InputError(f"perturbation file {path}: {exc}") from exc
+
+
+def read_perturbation_file(path: Path) -> Perturbation:
+    """A perturbation file: a JSON sum of sinusoids, or a recorded track (CSV)."""
+    if not path.is_file():
+        raise InputError(f"perturbation file {path} does not exist (or is not a file)")
+    if path.suffix.lower() == ".json":
+        return read_perturbation_json(path)
+    return Perturbation(track=read_track_csv(path))
