@@ -1,9 +1,12 @@
-"""Plain-JSON conversion and atomic file writes: one definition for every result file.
+"""Plain-JSON conversion, atomic file writes and output-path checks: one definition for
+every result file.
 
 Results are JSON with numpy values turned into Python numbers, Enums into their values and
 NaN/inf into ``null`` (strict JSON). Files are written atomically (a unique temporary
 file in the same directory, flushed and fsync'ed, then ``os.replace``), so a process
-killed mid-write leaves the old file or the new one, never half of one.
+killed mid-write leaves the old file or the new one, never half of one. The temporary
+file is created with mode 0o666 less the process's umask, as ``open()`` creates files,
+so results in a shared lab folder are as readable as any other file written there.
 """
 
 from __future__ import annotations
@@ -11,13 +14,16 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
-from collections.abc import Mapping
+import secrets
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
+
+from gaitfsr.errors import InputError
 
 
 def to_plain(value: Any) -> Any:
@@ -42,19 +48,75 @@ def to_json(data: Any, indent: int | None = 2) -> str:
     return json.dumps(to_plain(data), indent=indent, allow_nan=False)
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temporary file in the same directory + replace)."""
+def _temporary_beside(path: Path) -> tuple[int, Path]:
+    """A new, uniquely named file in ``path``'s folder, opened for writing.
+
+    Created by ``os.open`` with mode 0o666, so the kernel applies the umask (and a
+    folder's default ACL) exactly as for ``open()``; ``tempfile.mkstemp`` would make it
+    0o600, unreadable to anyone else once renamed into place.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name beside {path}")  # pragma: no cover
+
+
+@contextmanager
+def atomic_open(path: Path) -> Iterator[IO[bytes]]:
+    """A binary handle whose content replaces ``path`` atomically when the block ends
+    without an exception (flushed and fsync'ed first); on an exception nothing changes
+    and the temporary file is removed."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = _temporary_beside(path)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            yield handle
             handle.flush()
             os.fsync(handle.fileno())
-        os.replace(tmp_name, path)
+        os.replace(tmp, path)
     except BaseException:
         try:
-            os.unlink(tmp_name)
+            os.unlink(tmp)
         except FileNotFoundError:
             pass
         raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`atomic_open`)."""
+    with atomic_open(path) as handle:
+        handle.write(str.encode(text, "utf-8"))  # TypeError for a non-str, as before
+
+
+def require_writable(path: Path, flag: str = "--out", folder: bool = False) -> Path:
+    """Check, before any work is done, that ``path`` can be created or replaced.
+
+    ``folder``: the path is an output folder (it may exist as one), else a file (it may
+    exist as one). Refused with an InputError naming ``flag``: a path whose nearest
+    existing ancestor is a file (``AFILE/x.json``), a file where a folder is wanted (or
+    the reverse), and an ancestor folder this process may not write into.
+    """
+    kind = "folder" if folder else "file"
+    if path.exists():
+        if folder != path.is_dir():
+            other = "a folder" if path.is_dir() else "a file"
+            raise InputError(f"{flag} {path} exists and is {other}, not a {kind}; give a {kind}")
+        probe = path if folder else path.parent
+        if not os.access(probe, os.W_OK | os.X_OK):
+            raise InputError(f"{flag} {path}: no permission to write into {probe}")
+        return path
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(
+            f"{flag} {path}: {ancestor} is a file, so no {kind} can be created under it; "
+            "choose another path"
+        )
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError(f"{flag} {path}: no permission to create it in {ancestor}")
+    return path
