@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import pytest
@@ -118,10 +119,19 @@ def test_unreadable_record_is_recomputed_with_a_warning(tmp_path: Path) -> None:
     path = cache.path_for(task.key)
     path.parent.mkdir(parents=True)
     path.write_text("{ not json", encoding="utf-8")
-    with pytest.warns(UserWarning, match="unreadable"):
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
         assert cache.get(task.key) is None
-    with pytest.warns(UserWarning):
         assert [t.key for t in cache.pending([task])] == [task.key]
+        assert cache.attempts_of(task.key) == 0
+    # said once however often the sweep looks the record up, in words, not a repr
+    assert [str(w.message) for w in seen] == [
+        f"cache record {path} is unreadable: not valid JSON (Expecting property name "
+        "enclosed in double quotes, line 1); the point will be recomputed"
+    ]
+    path.write_text('{"key": 1}', encoding="utf-8")  # another fault: said again
+    with pytest.warns(UserWarning, match=r"unreadable: field 'spec' missing"):
+        assert cache.get(task.key) is None
 
 
 def test_cache_root_must_be_a_directory(tmp_path: Path) -> None:
@@ -129,3 +139,43 @@ def test_cache_root_must_be_a_directory(tmp_path: Path) -> None:
     file.write_text("", encoding="utf-8")
     with pytest.raises(InputError, match="not a directory"):
         PointCache(file)
+
+
+def test_records_and_warm_starts_are_readable_by_the_group_as_umask_022_says(
+    tmp_path: Path,
+) -> None:
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        cache = PointCache(tmp_path)
+        task = Task({"x": 3.0})
+        record_path = cache.put(_record(task, PointStatus.SOLVED))
+        warm_path = cache.put_warm(task.key, {"x": [1.0, 2.0]})
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(record_path.stat().st_mode) == 0o644
+    assert stat.S_IMODE(warm_path.stat().st_mode) == 0o644
+    assert cache.get_warm(task.key) is not None
+
+
+def test_the_cli_prints_a_warning_as_one_line_of_words(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gaitfsr.cli.common import one_line_warnings
+
+    monkeypatch.setattr(warnings, "formatwarning", warnings.formatwarning)  # restored after
+    one_line_warnings()
+    cache = PointCache(tmp_path)
+    task = Task({"x": 4.0})
+    path = cache.path_for(task.key)
+    path.parent.mkdir(parents=True)
+    path.write_text("{ not json", encoding="utf-8")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        cache.pending([task])
+        cache.attempts_of(task.key)
+    (only,) = seen
+    text = warnings.formatwarning(only.message, only.category, only.filename, only.lineno)
+    assert text.startswith(f"gaitfsr: warning: cache record {path} is unreadable: not valid JSON")
+    assert text.count("\n") == 1 and "UserWarning" not in text and "cache.py" not in text

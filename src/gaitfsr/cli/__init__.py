@@ -12,6 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from gaitfsr.cli.common import one_line_warnings
 from gaitfsr.errors import EXIT_BAD_INPUT, EXIT_COMPUTATION_FAILED, GaitfsrError
 
 #: Sub-command modules, in the order ``--help`` lists them.
@@ -43,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
+    one_line_warnings()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

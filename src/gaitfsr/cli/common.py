@@ -5,12 +5,31 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from typing import Any
 
 import numpy as np
 
 from gaitfsr import jsonio
 from gaitfsr.errors import InputError
+
+
+def one_line_warnings() -> None:
+    """Print warnings as ``gaitfsr: warning: MESSAGE``, one line each, instead of Python's
+    ``file:line: Category: message`` plus a source line: a user needs the message, not
+    where in gaitfsr it was raised. Only the format changes; which warnings show does not.
+    """
+
+    def formatted(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        line: str | None = None,
+    ) -> str:
+        return f"gaitfsr: warning: {message}\n"
+
+    warnings.formatwarning = formatted
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
@@ -44,8 +63,15 @@ def add_body_options(parser: argparse.ArgumentParser, required: bool = False) ->
     )
 
 
-def parse_range(text: str) -> np.ndarray:
-    """``START:STOP:COUNT`` -> numpy.linspace(START, STOP, COUNT), both ends included."""
+#: The most points a ``START:STOP:COUNT`` range may have: each is an optimal-control
+#: solve of seconds to a minute, so 1,000 is already hours of work per limit, and a
+#: mistyped COUNT (100000000) would otherwise allocate gigabytes before saying anything.
+MAX_RANGE_COUNT = 1000
+
+
+def parse_range(text: str, max_count: int = MAX_RANGE_COUNT) -> np.ndarray:
+    """``START:STOP:COUNT`` -> numpy.linspace(START, STOP, COUNT), both ends included;
+    COUNT at most ``max_count``."""
     parts = text.split(":")
     if len(parts) != 3:
         raise InputError(f"range {text!r} must be START:STOP:COUNT, e.g. -2.25:0:10")
@@ -57,6 +83,11 @@ def parse_range(text: str) -> np.ndarray:
         ) from exc
     if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
         raise InputError(f"range {text!r}: COUNT must be >= 1 and the ends finite")
+    if count > max_count:
+        raise InputError(
+            f"range {text!r}: COUNT {count} is more than {max_count:,} points (each one is "
+            "an optimal-control solve); give a smaller COUNT"
+        )
     return np.linspace(start, stop, count)
 
 

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.jsonio import atomic_write_text, to_plain
+from gaitfsr.jsonio import atomic_open, atomic_write_text, to_plain
 
 #: Version of the boundary-point problem's *definition* (Eq. 3.3-3.4 stated as constraints,
 #: see ``fsr/problem.py``). Bump it only when the problem being solved changes (a new
@@ -226,6 +226,18 @@ class PointCache:
                 "give another --out directory"
             )
         (self.root / "points").mkdir(parents=True, exist_ok=True)
+        # a sweep looks a record up more than once; say what is wrong with a file once
+        self._warned: set[tuple[Path, int, int]] = set()
+
+    def _warn_once(self, path: Path, message: str) -> None:
+        try:
+            stat = path.stat()
+            identity = (path, stat.st_mtime_ns, stat.st_size)
+        except OSError:
+            identity = (path, 0, 0)
+        if identity not in self._warned:
+            self._warned.add(identity)
+            warnings.warn(message, stacklevel=3)
 
     def path_for(self, key: str) -> Path:
         if len(key) < 3 or not all(c in "0123456789abcdef" for c in key):
@@ -243,14 +255,20 @@ class PointCache:
             data = json.loads(text)
             record = PointRecord.from_dict(data)
         except (ValueError, KeyError, TypeError) as exc:
-            warnings.warn(
-                f"cache record {path} is unreadable ({exc}); the point will be recomputed",
-                stacklevel=2,
+            what = (
+                f"not valid JSON ({exc.msg}, line {exc.lineno})"
+                if isinstance(exc, json.JSONDecodeError)
+                else f"field {exc} missing"
+                if isinstance(exc, KeyError)
+                else f"a field is malformed ({exc})"
+            )
+            self._warn_once(
+                path, f"cache record {path} is unreadable: {what}; the point will be recomputed"
             )
             return None
         if record.key != key:
-            warnings.warn(
-                f"cache record {path} holds key {record.key}, not {key}; recomputing", stacklevel=2
+            self._warn_once(
+                path, f"cache record {path} holds key {record.key}, not {key}; recomputing"
             )
             return None
         return record
@@ -270,14 +288,9 @@ class PointCache:
         Stored *before* the record, so a record that exists implies its warm start does.
         """
         path = self.warm_path_for(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as handle:
+        with atomic_open(path) as handle:
             savez: Any = np.savez  # numpy's stub types the keywords as its own options
             savez(handle, **{k: np.asarray(v) for k, v in arrays.items()})
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
         return path
 
     def get_warm(self, key: str) -> dict[str, np.ndarray] | None:
