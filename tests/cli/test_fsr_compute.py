@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gaitfsr.cli import main
+from gaitfsr.errors import InputError
 
 
 def test_bad_input_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
@@ -133,3 +136,169 @@ def test_perturbation_flags_and_files_build_the_model_perturbation(tmp_path: Pat
     bad.write_text('{"sinusoids": [{"axis": "sideways"}]}')
     with pytest.raises(InputError, match=r"bad\.json"):
         perturbation_from_file(bad)
+
+
+def _no_solving(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Bad input must be refused before any point is solved."""
+    import gaitfsr.fsr.region as region
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("compute_fsr was called: the input was not checked first")
+
+    monkeypatch.setattr(region, "compute_fsr", refuse)
+
+
+def _one_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def test_out_under_a_file_is_refused_before_solving(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _no_solving(monkeypatch)
+    afile = tmp_path / "AFILE"
+    afile.write_text("", encoding="utf-8")
+    args = ["fsr", "compute", "--positions=-1:-1:1", "--limits", "lower"]
+    assert main([*args, "--out", str(afile / "x.json")]) == 2
+    assert "AFILE is a file" in _one_line(capsys.readouterr().err)
+    (tmp_path / "d.json").mkdir()
+    assert main([*args, "--out", str(tmp_path / "d.json")]) == 2  # a folder, not a file
+    assert "is a folder, not a file" in _one_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        (
+            "short.csv",
+            b"time_s,vertical_m,pitch_rad\n0,0,0\n0.1,0.01\n0.2,0.02,0\n0.3,0.01,0\n",
+            r"short\.csv: line 3 has 2 cells, the header 3",
+        ),
+        (
+            "latin.csv",
+            b"time_s,vertical_m,pitch_rad\n0,0,0\n0.1,0.01,0\xff\n0.2,0.02,0\n0.3,0,0\n",
+            r"latin\.csv: not UTF-8 text",
+        ),
+        (
+            "words.csv",
+            b"time_s,vertical_m,pitch_rad\n0,0,0\n0.1,up,0\n0.2,0.02,0\n0.3,0,0\n",
+            r"line 3, column vertical_m: 'up' is not a number",
+        ),
+        (
+            "metres-as-mm.csv",
+            b"time_s,vertical_m,pitch_rad\n0,0,0\n0.1,20,0\n0.2,40,0\n0.3,0,0\n",
+            r"vertical_m spans 40 m, more than the 1 m accepted",
+        ),
+        (
+            "pivot.json",
+            b'{"sinusoids": [{"axis": "vertical", "amplitude": 0.02, "frequency_hz": 1}],'
+            b' "pivot_xy_m": [1]}',
+            r"pivot_xy_m must be two numbers",
+        ),
+        ("empty.json", b'{"sinusoids": []}', r"'sinusoids' must be a non-empty list"),
+        (
+            "still.json",
+            b'{"sinusoids": [{"axis": "vertical", "amplitude": 0, "frequency_hz": 1}]}',
+            r"every sinusoid has a zero amplitude or frequency",
+        ),
+        (
+            "typo.json",
+            b'{"sinusoids": [{"axis": "vertical", "amplitud": 0.02, "frequency_hz": 1}]}',
+            r"sinusoids\[0\]: unknown key\(s\) \['amplitud'\]",
+        ),
+        ("latin.json", b'{"sinusoids": "\xff"}', r"latin\.json: not UTF-8 text"),
+        (
+            "huge.json",
+            b'{"sinusoids": [{"axis": "pitch", "amplitude": 1e9, "frequency_hz": 1}]}',
+            r"sinusoids\[0\]: pitch sinusoid amplitude \(deg\) must be at most 30 deg",
+        ),
+    ],
+)
+def test_bad_perturbation_files_exit_2_with_one_line(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    name: str,
+    content: bytes,
+    message: str,
+) -> None:
+    _no_solving(monkeypatch)
+    path = tmp_path / name
+    path.write_bytes(content)
+    args = ["fsr", "compute", "--perturbation", "file", "--perturbation-file", str(path)]
+    assert main([*args, "--positions=-1:-1:1"]) == 2
+    assert re.search(message, _one_line(capsys.readouterr().err))
+
+
+def test_one_track_reader_takes_pitch_in_degrees_as_the_sweep_does(tmp_path: Path) -> None:
+    from gaitfsr.cli.fsr_compute_cmd import perturbation_from_file
+    from gaitfsr.fsr.conditions import load_conditions
+
+    rows = "\n".join(f"{t / 10:g},0,{t:g}" for t in range(6))
+    track = tmp_path / "track.csv"
+    track.write_text("# a comment\ntime_s,vertical_m,pitch_deg\n" + rows + "\n", encoding="utf-8")
+    from_cli = perturbation_from_file(track).track
+    conditions = tmp_path / "c.csv"
+    conditions.write_text("kind,perturbation_file\nrecorded,track.csv\n", encoding="utf-8")
+    (condition,) = load_conditions(conditions)
+    assert from_cli is not None and condition.track is not None
+    np.testing.assert_allclose(from_cli.pitch_rad, np.radians(np.arange(6.0)))
+    np.testing.assert_array_equal(from_cli.pitch_rad, condition.track.pitch_rad)
+
+
+def test_positions_count_is_bounded(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from gaitfsr.cli.common import MAX_RANGE_COUNT, parse_range
+
+    assert parse_range(f"-2:0:{MAX_RANGE_COUNT}").size == MAX_RANGE_COUNT == 1000
+    with pytest.raises(InputError, match=r"COUNT 1001 is more than 1,000 points"):
+        parse_range("-2:0:1001")
+    _no_solving(monkeypatch)
+    assert main(["fsr", "compute", "--positions=-2:0:100000000"]) == 2
+    assert "more than 1,000 points" in _one_line(capsys.readouterr().err)
+    out = tmp_path / "sweep"
+    assert main(["fsr", "sweep", "--positions=-2:0:100000000", "--out", str(out)]) == 2
+    assert "more than 1,000 points" in _one_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["rotation", "--frequency-hz", "1", "--amplitude-deg", "1e9"], "--amplitude-deg"),
+        (["vertical", "--frequency-hz", "1", "--amplitude-m", "1e9"], "--amplitude-m"),
+        (["vertical", "--frequency-hz", "1e9", "--amplitude-m", "0.05"], "--frequency-hz"),
+        (["rotation", "--frequency-hz", "1", "--amplitude-deg", "-5"], "--amplitude-deg"),
+    ],
+)
+def test_absurd_perturbations_are_bad_input(
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    flags: list[str],
+    message: str,
+) -> None:
+    _no_solving(monkeypatch)
+    assert main(["fsr", "compute", "--perturbation", *flags, "--positions=-1:-1:1"]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert line.startswith(f"gaitfsr fsr: error: {message} must be")
+
+
+def test_the_perturbation_ranges_admit_every_thesis_condition_with_margin() -> None:
+    from gaitfsr.fsr.conditions import (
+        THESIS_FREQUENCIES_HZ,
+        THESIS_ROTATION_AMPLITUDES_DEG,
+        THESIS_VERTICAL_AMPLITUDES_CM,
+        thesis_conditions,
+    )
+    from gaitfsr.model.perturbation import (
+        MAX_AMPLITUDE_DEG,
+        MAX_AMPLITUDE_M,
+        MAX_FREQUENCY_HZ,
+    )
+
+    assert len(thesis_conditions()) >= 13  # every one constructs
+    assert MAX_AMPLITUDE_M >= 3 * max(THESIS_VERTICAL_AMPLITUDES_CM) / 100
+    assert MAX_AMPLITUDE_DEG >= 3 * max(THESIS_ROTATION_AMPLITUDES_DEG)
+    assert MAX_FREQUENCY_HZ >= 6 * max(THESIS_FREQUENCIES_HZ)

@@ -145,6 +145,73 @@ def test_bad_condition_files(tmp_path: Path, text: str, match: str) -> None:
         load_conditions(path)
 
 
+@pytest.mark.parametrize(
+    ("column", "value", "match"),
+    [
+        ("height_m", "0", r"height_m must lie in \[0\.5, 2\.5\] m"),
+        ("mass_kg", "0", r"mass_kg must lie in \[10, 300\] kg"),
+        ("strength_scale", "0", r"strength_scale must be a finite number > 0"),
+        ("height_m", "175", r"height_m must lie in"),  # centimetres for metres
+        ("mass_kg", "7", r"mass_kg must lie in"),
+    ],
+)
+def test_a_given_body_value_is_checked_never_replaced_by_the_default(
+    tmp_path: Path, column: str, value: str, match: str
+) -> None:
+    path = tmp_path / "c.csv"
+    path.write_text(f"name,kind,{column}\nz,none,{value}\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"c\.csv condition 1: " + match):
+        load_conditions(path)
+    path.write_text(f"name,kind,{column}\nz,none,\n", encoding="utf-8")  # empty: the default
+    (condition,) = load_conditions(path)
+    assert condition.body == BodySpec()
+    toml = tmp_path / "c.toml"
+    toml.write_text(f'[[condition]]\nname = "z"\n{column} = {value}\n', encoding="utf-8")
+    with pytest.raises(InputError, match=match):
+        load_conditions(toml)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".toml"])
+def test_a_condition_file_not_in_utf8_is_bad_input(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"latin{suffix}"
+    path.write_bytes("name,kind\nzé,none\n".encode("latin-1"))
+    with pytest.raises(InputError, match=r"latin\.(csv|toml): not UTF-8 text"):
+        load_conditions(path)
+
+
+def test_an_absurd_condition_is_bad_input(tmp_path: Path) -> None:
+    path = tmp_path / "c.csv"
+    path.write_text("kind,frequency_hz,amplitude_cm\nvertical,1,1e9\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"condition 1: .*must be at most 0\.5 m"):
+        load_conditions(path)
+
+
+def test_cli_sweep_refuses_bad_files_and_outputs_before_solving(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gaitfsr.cli import main
+
+    zero = tmp_path / "zero.csv"
+    zero.write_text("name,kind,height_m\nz,none,0\n", encoding="utf-8")
+    good = tmp_path / "good.csv"
+    good.write_text("name,kind\nz,none\n", encoding="utf-8")
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(b"name,kind\nz\xe9,none\n")
+    afile = tmp_path / "AFILE"
+    afile.write_text("", encoding="utf-8")
+    runs = [
+        (zero, tmp_path / "o", "height_m must lie in"),
+        (latin, tmp_path / "o", "not UTF-8 text"),
+        (good, afile / "sw", "AFILE is a file"),
+    ]
+    for conditions, out, message in runs:
+        argv = ["fsr", "sweep", "--conditions", str(conditions), "--out", str(out)]
+        assert main([*argv, "--positions=-1:-1:1", "--workers", "1", "--no-progress"]) == 2
+        lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and message in lines[0]
+    assert not (tmp_path / "o").exists()
+
+
 def test_missing_condition_file() -> None:
     with pytest.raises(InputError, match="does not exist"):
         load_conditions("/nonexistent/conditions.csv")

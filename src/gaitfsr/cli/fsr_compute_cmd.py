@@ -6,24 +6,29 @@ Exit codes: 0 when at least one point solved, 2 for bad input, 3 when none solve
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from gaitfsr.cli.common import add_body_options, add_json_flag, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError
-from gaitfsr.model.anthropometry import winter
+from gaitfsr.jsonio import require_writable
+from gaitfsr.model.anthropometry import (
+    require_plausible_height,
+    require_plausible_mass,
+    winter,
+)
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
+    TRACK_COLUMNS,
     Axis,
     Perturbation,
     Sinusoid,
-    recorded,
+    read_perturbation_file,
+    require_amplitude_deg,
+    require_amplitude_m,
+    require_frequency_hz,
 )
 
 PERTURBATION_CHOICES = ("none", "vertical", "rotation", "combined", "file")
@@ -61,14 +66,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--perturbation-file",
         default=None,
-        help="CSV recorded track (columns time_s, vertical_m, pitch_rad) or JSON sum of "
-        'sinusoids {"sinusoids": [{"axis", "amplitude", "frequency_hz", "phase_rad"}]}',
+        help=f"CSV recorded track (columns {', '.join(TRACK_COLUMNS)}) or JSON sum of "
+        'sinusoids {"sinusoids": [{"axis", "amplitude", "frequency_hz", "phase_rad"}], '
+        '"pivot_xy_m": [x, y]}',
     )
     add_body_options(p)
     p.add_argument(
         "--positions",
         default="-2.25:0:10",
-        help="x_nd grid START:STOP:COUNT, both ends included (default -2.25:0:10)",
+        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
     )
     p.add_argument("--limits", default="lower,upper", help="lower, upper or lower,upper")
     p.add_argument(
@@ -139,58 +145,33 @@ def perturbation_from_args(args: argparse.Namespace) -> Perturbation:
             raise InputError("--perturbation file needs --perturbation-file FILE")
         return perturbation_from_file(Path(args.perturbation_file))
     phase = math.radians(float(args.phase_deg))
-    freq = _need(args.frequency_hz, "--frequency-hz", kind)
+    # the model's ranges (model/perturbation.py), checked here so the message names the flag
+    freq = require_frequency_hz(_need(args.frequency_hz, "--frequency-hz", kind), "--frequency-hz")
     parts = []
     if kind in ("vertical", "combined"):
-        parts.append(
-            Sinusoid(Axis.VERTICAL, _need(args.amplitude_m, "--amplitude-m", kind), freq, phase)
-        )
+        amp_m = require_amplitude_m(_need(args.amplitude_m, "--amplitude-m", kind), "--amplitude-m")
+        parts.append(Sinusoid(Axis.VERTICAL, amp_m, freq, phase))
     if kind in ("rotation", "combined"):
-        amp = math.radians(_need(args.amplitude_deg, "--amplitude-deg", kind))
+        amp_deg = _need(args.amplitude_deg, "--amplitude-deg", kind)
+        amp = math.radians(require_amplitude_deg(amp_deg, "--amplitude-deg"))
         parts.append(Sinusoid(Axis.PITCH, amp, freq, phase))
     return Perturbation(tuple(parts))
 
 
 def perturbation_from_file(path: Path) -> Perturbation:
-    """A recorded track (CSV) or a sum of sinusoids (JSON)."""
+    """A recorded track (CSV) or a sum of sinusoids (JSON): the model's two codecs."""
     if not path.is_file():
         raise InputError(f"--perturbation-file {str(path)!r} does not exist")
-    if path.suffix.lower() == ".json":
-        try:
-            data = json.loads(path.read_text())
-            parts = tuple(
-                Sinusoid(
-                    Axis(str(s["axis"])),
-                    float(s["amplitude"]),
-                    float(s["frequency_hz"]),
-                    float(s.get("phase_rad", 0.0)),
-                )
-                for s in data["sinusoids"]
-            )
-            pivot = tuple(float(v) for v in data.get("pivot_xy_m", (0.0, 0.0)))
-        except (KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
-            raise InputError(
-                f"{path}: expected JSON {{'sinusoids': [{{'axis': 'vertical'|'pitch', "
-                f"'amplitude', 'frequency_hz', 'phase_rad'}}]}}: {exc}"
-            ) from exc
-        return Perturbation(parts, pivot_xy_m=(pivot[0], pivot[1]))
-    with path.open(newline="") as fh:
-        rows = list(csv.DictReader(row for row in fh if not row.startswith("#")))
-    needed = ("time_s", "vertical_m", "pitch_rad")
-    if not rows or any(k not in rows[0] for k in needed):
-        raise InputError(f"{path}: a recorded track needs CSV columns {', '.join(needed)}")
-    try:
-        cols = {k: np.array([float(r[k]) for r in rows]) for k in needed}
-    except ValueError as exc:
-        raise InputError(f"{path}: non-numeric value in the track: {exc}") from exc
-    return recorded(cols["time_s"], cols["vertical_m"], cols["pitch_rad"])
+    return read_perturbation_file(path)
 
 
 def run(args: argparse.Namespace) -> int:
     from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
 
-    body = winter(args.height, args.mass, args.strength, args.strength_scale)
+    height = require_plausible_height(args.height, "--height")
+    mass = require_plausible_mass(args.mass, "--mass")
+    body = winter(height, mass, args.strength, args.strength_scale)
     perturbation = perturbation_from_args(args)
     positions = parse_range(args.positions)
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]
@@ -214,6 +195,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--workers must be >= 1, got {workers}")
     if args.out is not None and Path(args.out).suffix.lower() not in (".json", ".npz"):
         raise InputError(f"--out {args.out!r}: give a .json or .npz file name")
+    if args.out is not None:
+        require_writable(Path(args.out))  # before solving, so no result is lost at the end
 
     from rich.console import Console
     from rich.progress import Progress

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from gaitfsr.cli.common import add_json_flag, emit_json, parse_range
-from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError
+from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
 from gaitfsr.fsr.cache import PointCache, PointStatus
 from gaitfsr.fsr.conditions import resolve_conditions
 from gaitfsr.fsr.executors import make_executor
@@ -28,6 +28,7 @@ from gaitfsr.fsr.sweep import (
     run_sweep,
     write_outputs,
 )
+from gaitfsr.jsonio import require_writable
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -48,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--positions",
         default=None,
-        help="x_nd grid START:STOP:COUNT, both ends included (default -2.25:0:10)",
+        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
     )
     p.add_argument(
         "--solver",
@@ -100,6 +101,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def run(args: argparse.Namespace) -> int:
+    out: Path = require_writable(args.out, folder=True)
     conditions = resolve_conditions(args.conditions)
     positions = (
         DEFAULT_POSITIONS_ND
@@ -120,9 +122,6 @@ def run(args: argparse.Namespace) -> int:
         refine=not args.no_refine,
         seed_anchors=not args.no_seed_anchors,
     )
-    out: Path = args.out
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a directory")
     cache = PointCache(out / "cache")
     with make_executor(args.workers, args.scheduler, args.dask_local) as executor:
         result = run_sweep(

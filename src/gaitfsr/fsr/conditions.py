@@ -42,6 +42,7 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     RecordedTrack,
     Sinusoid,
+    read_track_csv,
 )
 from gaitfsr.units import G
 
@@ -155,6 +156,10 @@ class Condition:
                     )
                     + "; use kind 'none' for unperturbed walking"
                 )
+        try:
+            self.perturbation()  # the model's ranges (model/perturbation.py), named here
+        except InputError as exc:
+            raise InputError(f"condition {self.name!r}: {exc}") from None
 
     def perturbation(self) -> Perturbation:
         """The BOS motion of this condition (``model/perturbation.py``)."""
@@ -345,35 +350,6 @@ def _number(row: Mapping[str, Any], key: str, where: str) -> float | None:
     return value
 
 
-def read_track_csv(path: Path) -> RecordedTrack:
-    """A recorded platform track: CSV with ``time_s``, ``vertical_m``, ``pitch_rad|pitch_deg``."""
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = [r for r in csv.DictReader(line for line in handle if not line.startswith("#"))]
-    except OSError as exc:
-        raise InputError(f"perturbation file {path}: cannot read it ({exc})") from exc
-    if not rows:
-        raise InputError(f"perturbation file {path}: no data rows")
-    header = set(rows[0])
-    if "time_s" not in header or "vertical_m" not in header:
-        raise InputError(
-            f"perturbation file {path}: needs columns time_s, vertical_m and pitch_rad or "
-            f"pitch_deg; found {sorted(header)}"
-        )
-    pitch_key = (
-        "pitch_rad" if "pitch_rad" in header else "pitch_deg" if "pitch_deg" in header else ""
-    )
-    try:
-        t = np.array([float(r["time_s"]) for r in rows])
-        y = np.array([float(r["vertical_m"]) for r in rows])
-        p = np.array([float(r[pitch_key]) for r in rows]) if pitch_key else np.zeros_like(t)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"perturbation file {path}: non-numeric value ({exc})") from exc
-    if pitch_key == "pitch_deg":
-        p = np.radians(p)
-    return RecordedTrack(t, y, p)
-
-
 def _condition_from_row(row: Mapping[str, Any], where: str, base_dir: Path) -> list[Condition]:
     unknown = set(row) - set(CONDITION_COLUMNS)
     if unknown:
@@ -393,19 +369,30 @@ def _condition_from_row(row: Mapping[str, Any], where: str, base_dir: Path) -> l
         raise InputError(f"{where}: give amplitude_rad or amplitude_deg, not both")
     amp_rad = amp_rad if amp_rad is not None else math.radians(amp_deg or 0.0)
     phase = math.radians(_number(row, "phase_deg", where) or 0.0)
-    body = BodySpec(
-        height_m=_number(row, "height_m", where) or THESIS_HEIGHT_M,
-        mass_kg=_number(row, "mass_kg", where) or THESIS_MASS_KG,
-        strength=StrengthProfile.parse(str(row.get("strength") or "young-male")),
-        strength_scale=_number(row, "strength_scale", where) or 1.0,
-    )
-    body.build()  # validates height, mass and strength now, naming the row
+    # an empty cell means the default; any value given (0 included) is checked by the
+    # model's own ranges, as the --height, --mass and --strength-scale flags are
+    height = _number(row, "height_m", where)
+    mass = _number(row, "mass_kg", where)
+    scale = _number(row, "strength_scale", where)
+    try:
+        body = BodySpec(
+            height_m=THESIS_HEIGHT_M if height is None else height,
+            mass_kg=THESIS_MASS_KG if mass is None else mass,
+            strength=StrengthProfile.parse(str(row.get("strength") or "young-male")),
+            strength_scale=1.0 if scale is None else scale,
+        )
+        body.build()  # validates height, mass and strength now, naming the row
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
     track, source = None, ""
     file_text = str(row.get("perturbation_file") or "").strip()
     if file_text:
         path = Path(file_text)
         path = path if path.is_absolute() else base_dir / path
-        track, source = read_track_csv(path), str(path)
+        try:
+            track, source = read_track_csv(path), str(path)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
     name = str(row.get("name") or "").strip() or _auto_name(
         kind, freq, amp_m, amp_rad, phase, source
     )
@@ -447,22 +434,33 @@ def load_conditions(path: str | Path) -> tuple[Condition, ...]:
     if not p.is_file():
         raise InputError(f"conditions file {p} does not exist; give a CSV or TOML file or 'thesis'")
     rows: list[Mapping[str, Any]]
+    if p.suffix.lower() not in (".toml", ".csv"):
+        raise InputError(f"conditions file {p}: use a .csv or .toml file")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise InputError(f"conditions file {p}: cannot read it ({exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise InputError(f"conditions file {p}: not UTF-8 text ({exc}); save it as UTF-8") from exc
     if p.suffix.lower() == ".toml":
         try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise InputError(f"conditions file {p}: invalid TOML ({exc})") from exc
         rows = list(data.get("condition", []))
         if not rows:
             raise InputError(f"conditions file {p}: no [[condition]] tables")
-    elif p.suffix.lower() == ".csv":
-        with p.open(newline="", encoding="utf-8") as handle:
-            lines = [ln for ln in handle if ln.strip() and not ln.lstrip().startswith("#")]
+    else:
+        lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
         rows = list(csv.DictReader(lines))
         if not rows:
             raise InputError(f"conditions file {p}: no data rows under the header")
-    else:
-        raise InputError(f"conditions file {p}: use a .csv or .toml file")
+        # a short row's missing cells are empty cells (the defaults); extra cells are a mistake
+        long = next((i for i, r in enumerate(rows, start=1) if None in r), None)
+        if long is not None:
+            raise InputError(
+                f"conditions file {p}: condition {long} has more cells than the header names"
+            )
     out: list[Condition] = []
     for i, row in enumerate(rows, start=1):
         out.extend(_condition_from_row(row, f"{p.name} condition {i}", p.parent))
