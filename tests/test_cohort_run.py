@@ -116,8 +116,21 @@ def test_manifest_without_optional_columns(tmp_path: Path) -> None:
         (HEADER, "p,,c,t0.c3d,,", "line 2: column 'group' is empty"),
         (HEADER, "p,disabled,low,t0.c3d,,,extra", "more cells than the header"),
         (HEADER, "", "lists no trials"),
-        (HEADER, "p,healthy,low,t0.c3d,,", "line 2: unknown group 'healthy'"),
-        (HEADER, "p,disabled,medium,t0.c3d,,", "line 2: unknown condition 'medium'"),
+        (
+            HEADER.replace("\n", ",perturbation\n"),
+            "p,children,level,t0.c3d,,,wobble 1Hz",
+            "line 2: perturbation 'wobble 1Hz': write 'none'",
+        ),
+        (
+            HEADER.replace("\n", ",perturbation\n"),
+            "p,children,level,t0.c3d,,,vertical 1Hz 5",
+            "line 2: perturbation 'vertical 1Hz 5': cannot read '5'",
+        ),
+        (
+            HEADER.replace("\n", ",perturbation\n"),
+            "p,children,level,t0.c3d,,,rotation 1Hz 1e9deg",
+            r"line 2: perturbation .* must be at most 30 deg",
+        ),
     ],
 )
 def test_manifest_errors_name_the_problem(
@@ -321,3 +334,67 @@ def test_correlations_in_table4_layout(tmp_path: Path) -> None:
 
     pixels = mpimg.imread(result.files["figure"])
     assert pixels.shape[0] > 300 and pixels.shape[1] > 800 and pixels.std() > 0.05
+
+
+def fake_named(row: ManifestRow, trial_dir: Path) -> dict[str, Any]:
+    """fake_measures, plus what perturbation the runner passed on for the trial."""
+    values = fake_measures(row, trial_dir)
+    named = row.perturbation
+    values["named_kind"] = "" if named is None else named.kind.value
+    values["named_frequency_hz"] = None if named is None else named.frequency_hz
+    values["named_amplitude_m"] = None if named is None else named.amplitude_m
+    return values
+
+
+def test_a_study_with_its_own_groups_and_conditions(tmp_path: Path) -> None:
+    import csv
+
+    from gaitfsr.cohort_run import run_cohort
+
+    conditions = {"level": "none", "slip": "vertical 3Hz 2cm", "lateral 2 cm": ""}
+    names = [f"p{k}_{i}.c3d" for k in range(1, 5) for i in range(len(conditions))]
+    _write_trials(tmp_path / "study", names)
+    lines = [
+        f"p{k},{'stroke' if k == 4 else 'older adults'},{c},p{k}_{i}.c3d,,,{pert}"
+        for k in range(1, 5)
+        for i, (c, pert) in enumerate(conditions.items())
+    ]
+    header = HEADER.replace("\n", ",perturbation\n")
+    manifest = _manifest(tmp_path, lines, header=header)
+    rows = read_manifest(manifest)
+    assert {r.group for r in rows} == {"older adults", "stroke"}
+    assert rows[1].perturbation is not None and rows[1].perturbation.amplitude_m == 0.02
+    assert rows[2].perturbation is None  # empty: detected from the platform markers
+    result = run_cohort(manifest, tmp_path / "out", workers=1, fn=fake_named)
+    assert result.exit_code == 0
+    with result.files["correlations"].open() as handle:
+        table = list(csv.reader(handle))
+    # one block of rows per condition label, in the manifest's order
+    assert [r[:2] for r in table[1:]] == [[m, c] for m in TABLE4_NAMES for c in conditions]
+    assert table[1][2] == "1.00(0.00)"  # M_L_avg vs b_min_avg_m among participants, level
+    with result.files["cohort"].open() as handle:
+        cohort = list(csv.DictReader(handle))
+    slip = [r for r in cohort if r["condition"] == "slip"]
+    assert {(r["named_kind"], r["named_frequency_hz"]) for r in slip} == {("vertical", "3.0")}
+    assert {r["named_kind"] for r in cohort if r["condition"] == "level"} == {"none"}
+    assert result.to_dict()["groups"] == {"older adults": 9, "stroke": 3}
+    assert "conditions: level (4), slip (4), lateral 2 cm (4)" in result.text_summary()
+    import matplotlib.image as mpimg
+
+    assert mpimg.imread(result.files["figure"]).std() > 0.05
+
+
+def test_the_thesis_labels_keep_table4s_order_in_any_spelling(tmp_path: Path) -> None:
+    import csv
+
+    from gaitfsr.cohort_run import run_cohort
+
+    names = [f"p{k}_{c}.c3d" for k in range(1, 5) for c in ("Hp", "Lp")]
+    _write_trials(tmp_path / "study", names)
+    lines = [f"p{k},Disabled,{c},p{k}_{c}.c3d,," for k in range(1, 5) for c in ("Hp", "Lp")]
+    result = run_cohort(_manifest(tmp_path, lines), tmp_path / "out", workers=1, fn=fake_measures)
+    with result.files["correlations"].open() as handle:
+        table = list(csv.reader(handle))
+    assert [r[1] for r in table[1:3]] == ["Lp", "Hp"]  # low first, however listed
+    assert {r.row.condition for r in result.run.records} == {"low", "high"}
+    assert {r.row.group for r in result.run.records} == {"disabled"}

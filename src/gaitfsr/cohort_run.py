@@ -1,8 +1,11 @@
 """``gaitfsr cohort``: a study's manifest, parallel resumable assessment, cohort tables.
 
 The manifest (CSV) has the columns ``participant, group, condition, trial`` and optionally
-``height_m, mass_kg``; trial paths relative to the manifest are resolved against the
-manifest's folder. :func:`run_trials` runs a per-trial function over a process pool:
+``height_m, mass_kg, perturbation``; trial paths relative to the manifest are resolved
+against the manifest's folder. Groups and conditions are the study's own labels (the
+thesis's four are recognized for Table 4's layout, ``measures/cohort.py``); a
+``perturbation`` cell names the trial's BOS perturbation (``vertical 1Hz 5cm``), so the FSR
+it is assessed against fits it. :func:`run_trials` runs a per-trial function over a process pool:
 
 - each finished trial's record is written at once to ``OUT/trials/<key>/record.json``, so
   an interrupted run loses nothing and a re-run resumes (a record is reused only when the
@@ -33,18 +36,24 @@ from pathlib import Path
 from typing import Any
 
 from gaitfsr.errors import GaitfsrError, InputError
-from gaitfsr.jsonio import atomic_write_text
+from gaitfsr.jsonio import atomic_write_text, require_writable
 from gaitfsr.measures.cohort import (
     MIN_PARTICIPANTS,
     Condition,
     CorrelationTable,
     Group,
     ParticipantRecord,
+    condition_label,
+    condition_title,
+    group_label,
+    ordered_labels,
     spearman_table,
 )
+from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("participant", "group", "condition", "trial")
-OPTIONAL_COLUMNS: tuple[str, ...] = ("height_m", "mass_kg")
+OPTIONAL_COLUMNS: tuple[str, ...] = ("height_m", "mass_kg", "perturbation")
 #: Version of ``record.json``; a record of another version is recomputed.
 RECORD_SCHEMA = 1
 
@@ -53,7 +62,12 @@ TrialFunction = Callable[["ManifestRow", Path], dict[str, Any]]
 
 @dataclass(frozen=True, slots=True)
 class ManifestRow:
-    """One trial of the study. ``line`` is the manifest's line number (for messages)."""
+    """One trial of the study. ``line`` is the manifest's line number (for messages).
+
+    ``group`` and ``condition`` are labels as :func:`group_label` / :func:`condition_label`
+    normalize them; ``perturbation`` is the condition the manifest names (None: detected
+    from the platform markers).
+    """
 
     participant: str
     group: str
@@ -62,6 +76,7 @@ class ManifestRow:
     height_m: float | None = None
     mass_kg: float | None = None
     line: int = 0
+    perturbation: PerturbationCondition | None = None
 
     @property
     def key(self) -> str:
@@ -73,16 +88,19 @@ class ManifestRow:
     def fingerprint(self) -> dict[str, Any]:
         """What a saved record must match to be reused: the row and the file's identity."""
         stat = self.trial.stat()
-        return {
+        out: dict[str, Any] = {
             "participant": self.participant,
-            "group": self.group,
-            "condition": self.condition,
+            "group": str(self.group),
+            "condition": str(self.condition),
             "trial": str(self.trial),
             "height_m": self.height_m,
             "mass_kg": self.mass_kg,
             "size_bytes": stat.st_size,
             "mtime_ns": stat.st_mtime_ns,
         }
+        if self.perturbation is not None:  # absent otherwise: older records stay valid
+            out["perturbation"] = self.perturbation.to_dict()
+        return out
 
 
 def _optional_number(
@@ -108,10 +126,12 @@ def read_manifest(path: str | Path) -> tuple[ManifestRow, ...]:
 
     Checks: the file exists; the header has exactly the required columns plus any of the
     optional ones (an unknown column, e.g. a typo, is refused rather than ignored); no
-    empty cell in a required column; ``group`` is ``non-disabled`` or ``disabled`` and
-    ``condition`` is ``low`` or ``high`` (``Lp``/``Hp``), the thesis's design (Table 4);
-    heights in [0.5, 2.5] m and masses in [10, 300] kg; every trial file exists; no trial
-    listed twice and one trial per participant and condition.
+    empty cell in a required column; heights and masses in the model's body range
+    (``model/anthropometry.py``); a ``perturbation`` as
+    :meth:`PerturbationCondition.parse` reads it; every trial file exists; no trial
+    listed twice and one trial per participant and condition. Groups and conditions are
+    any labels; ``non-disabled``/``disabled`` and ``low``/``high`` (``Lp``/``Hp``) are
+    recognized as the thesis's (Table 4).
     """
     manifest = Path(path)
     if not manifest.is_file():
@@ -172,15 +192,19 @@ def read_manifest(path: str | Path) -> tuple[ManifestRow, ...]:
                 f"line {seen[trial]}"
             )
         seen[trial] = line
-        try:
-            group = Group.parse(values["group"]).value
-            condition = Condition.parse(values["condition"]).value
-        except InputError as exc:
-            raise InputError(f"{manifest}: line {line}: {exc}") from None
+        group = group_label(values["group"])
+        condition = condition_label(values["condition"])
+        perturbation = None
+        if values.get("perturbation"):
+            try:
+                perturbation = PerturbationCondition.parse(values["perturbation"])
+            except InputError as exc:
+                raise InputError(f"{manifest}: line {line}: {exc}") from None
         pair = (values["participant"], condition)
         if pair in seen_pairs:
             raise InputError(
-                f"{manifest}: line {line}: participant {pair[0]!r} already has a {condition!r} "
+                f"{manifest}: line {line}: participant {pair[0]!r} already has a "
+                f"{str(condition)!r} "
                 f"trial on line {seen_pairs[pair]}; list one trial per participant and "
                 "condition (Table 4 correlates participants)"
             )
@@ -192,12 +216,13 @@ def read_manifest(path: str | Path) -> tuple[ManifestRow, ...]:
                 condition=condition,
                 trial=trial,
                 height_m=_optional_number(
-                    values.get("height_m", ""), "height_m", line, manifest, 0.5, 2.5, "m"
+                    values.get("height_m", ""), "height_m", line, manifest, *HEIGHT_RANGE_M, "m"
                 ),
                 mass_kg=_optional_number(
-                    values.get("mass_kg", ""), "mass_kg", line, manifest, 10.0, 300.0, "kg"
+                    values.get("mass_kg", ""), "mass_kg", line, manifest, *MASS_RANGE_KG, "kg"
                 ),
                 line=line,
+                perturbation=perturbation,
             )
         )
     if not rows:
@@ -461,8 +486,8 @@ def write_cohort_csv(run: CohortRun, path: Path) -> Path:
             writer.writerow(
                 [
                     row.participant,
-                    row.group,
-                    row.condition,
+                    str(row.group),
+                    str(row.condition),
                     str(row.trial),
                     record.status.value,
                     record.error,
@@ -485,10 +510,25 @@ class CohortResult:
         """0 when every trial succeeded; else the worst failure's code (2 or 3)."""
         return max((r.exit_code or 3 for r in self.run.failed), default=0)
 
+    def labels(self) -> dict[str, dict[str, int]]:
+        """Trials per group and per condition label (so a mistyped label shows)."""
+        rows = [r.row for r in self.run.records]
+        return {
+            "groups": {
+                str(g): sum(r.group == g for r in rows)
+                for g in ordered_labels((r.group for r in rows), Group)
+            },
+            "conditions": {
+                condition_title(c): sum(r.condition == c for r in rows)
+                for c in ordered_labels((r.condition for r in rows), Condition)
+            },
+        }
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "out_dir": str(self.run.out_dir),
             "files": {k: str(v) for k, v in self.files.items()},
+            **self.labels(),
             "n_trials": len(self.run.records),
             "n_ok": len(self.run.succeeded),
             "n_reused": sum(r.reused for r in self.run.records),
@@ -504,6 +544,8 @@ class CohortResult:
             f"cohort: {len(self.run.succeeded)}/{len(self.run.records)} trials assessed "
             f"({sum(r.reused for r in self.run.records)} reused from a previous run)"
         ]
+        for what, counts in self.labels().items():
+            lines.append(f"  {what}: " + ", ".join(f"{k} ({n})" for k, n in counts.items()))
         for record in self.run.failed:
             lines.append(f"  FAILED {record.row.trial.name}: {record.error}")
         lines.extend(f"  note: {n}" for n in self.notes)
@@ -533,9 +575,7 @@ def run_cohort(
         from gaitfsr.assess import FSRSpec, assess_for_cohort
 
         fn = partial(assess_for_cohort, fsr=FSRSpec.parse(fsr))
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder")
+    out = require_writable(Path(out_dir), "--out", folder=True)
     if on_start is not None:
         on_start(len(rows))
     run = run_trials(rows, out, fn, workers=workers, on_done=on_done, resume=resume)
@@ -573,8 +613,8 @@ def participant_records(run: CohortRun) -> list[ParticipantRecord]:
         out.append(
             ParticipantRecord(
                 participant=record.row.participant,
-                group=Group.parse(record.row.group),
-                condition=Condition.parse(record.row.condition),
+                group=record.row.group,
+                condition=record.row.condition,
                 measures=measures,
             )
         )
@@ -590,7 +630,8 @@ def write_cohort_figure(records: Sequence[ParticipantRecord], path: Path) -> Pat
 
 
 def write_correlations_csv(table: CorrelationTable, path: Path) -> Path:
-    """Table 4's layout: a row per (measure, Lp/Hp), a column per reference measure,
+    """Table 4's layout: a row per (measure, condition label: Lp/Hp for the thesis's), a
+    column per reference measure,
     cells ``rho(p)``. The same cells as numbers (rho, p, n) go to
     ``correlations_long.csv`` beside it, for further analysis."""
     table.to_frame().to_csv(path)

@@ -119,3 +119,27 @@ def test_bad_cohorts() -> None:
     with pytest.raises(InputError, match="unknown group"):
         Group.parse("athletes")
     assert cohort_table([rec]).loc[0, "condition"] == "high"
+
+
+def test_correlations_per_condition_label_of_a_studys_own() -> None:
+    recs = [
+        ParticipantRecord(
+            r.participant,
+            "stroke" if r.group is Group.DISABLED else "older adults",
+            "level" if r.condition is Condition.LOW else "slip 2 cm",
+            r.measures,
+        )
+        for r in _records()
+    ]
+    table = spearman_table(recs)
+    assert table.conditions == ("level", "slip 2 cm")
+    frame = table.to_frame()
+    assert list(frame.index)[:2] == [("M_L_avg", "level"), ("M_L_avg", "slip 2 cm")]
+    thesis = spearman_table(_records())
+    for (row, cond, col), cell in thesis.cells.items():
+        label = "level" if cond == "low" else "slip 2 cm"
+        assert table.cells[(row, label, col)] == cell
+    summary = group_summaries(recs, ["b_min_avg_m"])
+    assert summary.loc[("b_min_avg_m", "stroke", "level")]["n"] == 3
+    with pytest.raises(InputError, match="group label must not be empty"):
+        ParticipantRecord("P1", " ", "level")

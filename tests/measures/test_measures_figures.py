@@ -92,3 +92,25 @@ def test_cohort_figure_panels_and_points() -> None:
     assert counts[0] == 15  # 16 trials, one without M_L_avg
     assert counts[1:] == [15] * (len(FIG12_MEASURES) - 1)  # P0/Lp has only M_L_avg (NaN)
     assert _png(fig).startswith(b"\x89PNG")
+
+
+def test_cohort_figure_draws_a_studys_own_labels() -> None:
+    rng = np.random.default_rng(4)
+    groups = ["children", "children", "older adults", "Non-Disabled"]
+    recs = [
+        ParticipantRecord(
+            f"P{i}", group, cond, {name: float(rng.normal()) for name, _ in FIG12_MEASURES}
+        )
+        for i, group in enumerate(groups)
+        for cond in ("level", "slip", "lateral 2 cm")
+    ]
+    fig = cohort_figure(recs)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["level", "slip", "lateral 2 cm"]
+    series = {c.get_label(): len(c.get_offsets()) for c in ax.collections}
+    # the thesis's group first (its marker), then the study's in order of appearance
+    assert list(series)[:3] == ["non-disabled, level", "children, level", "older adults, level"]
+    assert series["children, slip"] == 2 and len(series) == 9
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert len(legend) == 9 and "older adults, lateral 2 cm" in legend
+    assert _png(fig).startswith(b"\x89PNG")

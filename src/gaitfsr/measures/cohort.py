@@ -1,10 +1,13 @@
 """Cohort analysis: per-participant tables, Spearman correlations in the layout of
 Table 4 (thesis §4.3.3, §4.4), and per-group summaries (Fig. 12).
 
-Each :class:`ParticipantRecord` is one trial of one participant: a group
-(non-disabled / disabled), a condition (low / high perturbation) and the trial's
-measures by name, as :meth:`TrialMeasures.flat` gives them. Correlations are computed
-per condition among participants (Spearman, since a monotonic relation is expected,
+Each :class:`ParticipantRecord` is one trial of one participant: a group label, a
+condition label and the trial's measures by name, as :meth:`TrialMeasures.flat` gives
+them. Labels are the study's own (``children``, ``stroke``; ``level``, ``slip``). The
+thesis's four are recognized in any spelling it used (``non-disabled``/``disabled``;
+``low``/``Lp``, ``high``/``Hp``) and become :class:`Group` / :class:`Condition` members,
+which keep Table 4's order and its Lp/Hp row names. Correlations are computed per
+condition label among participants (Spearman, since a monotonic relation is expected,
 §4.3.3), on the pairs where both measures are available.
 """
 
@@ -14,7 +17,7 @@ import math
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 import pandas as pd
@@ -23,22 +26,29 @@ import scipy.stats
 from gaitfsr.errors import InputError
 
 
-class Group(Enum):
+class Group(StrEnum):
+    """The thesis's groups (§4.3.2); any other group label is a plain string."""
+
     NON_DISABLED = "non-disabled"
     DISABLED = "disabled"
 
     @classmethod
+    def recognize(cls, value: str) -> Group | None:
+        text = str(value).strip().lower()
+        return next((m for m in cls if m.value == text), None)
+
+    @classmethod
     def parse(cls, value: str | Group) -> Group:
-        if isinstance(value, Group):
-            return value
-        for m in cls:
-            if m.value == str(value).strip().lower():
-                return m
-        raise InputError(f"unknown group {value!r}; choose one of: non-disabled, disabled")
+        """The thesis group ``value`` names; InputError for any other label."""
+        found = cls.recognize(value)
+        if found is None:
+            raise InputError(f"unknown group {value!r}; choose one of: non-disabled, disabled")
+        return found
 
 
-class Condition(Enum):
-    """Perturbation level of a trial: Lp / Hp in Table 4."""
+class Condition(StrEnum):
+    """The thesis's perturbation levels: Lp / Hp in Table 4; any other condition label is
+    a plain string."""
 
     LOW = "low"
     HIGH = "high"
@@ -48,14 +58,50 @@ class Condition(Enum):
         return "Lp" if self is Condition.LOW else "Hp"
 
     @classmethod
-    def parse(cls, value: str | Condition) -> Condition:
-        if isinstance(value, Condition):
-            return value
+    def recognize(cls, value: str) -> Condition | None:
         text = str(value).strip().lower()
-        for m in cls:
-            if text in (m.value, m.label.lower()):
-                return m
-        raise InputError(f"unknown condition {value!r}; choose one of: low (Lp), high (Hp)")
+        return next((m for m in cls if text in (m.value, m.label.lower())), None)
+
+    @classmethod
+    def parse(cls, value: str | Condition) -> Condition:
+        """The thesis condition ``value`` names; InputError for any other label."""
+        found = cls.recognize(value)
+        if found is None:
+            raise InputError(f"unknown condition {value!r}; choose one of: low (Lp), high (Hp)")
+        return found
+
+
+def _label(value: str, kind: type[Group] | type[Condition], what: str) -> str:
+    """A study's label as used everywhere: the thesis's member when it names one, else
+    the text itself (stripped; case kept)."""
+    text = str(value).strip()
+    if not text:
+        raise InputError(f"a {what} label must not be empty")
+    found = kind.recognize(text)
+    return text if found is None else found
+
+
+def group_label(value: str) -> str:
+    """``value`` as a group label (a :class:`Group` member for the thesis's two)."""
+    return _label(value, Group, "group")
+
+
+def condition_label(value: str) -> str:
+    """``value`` as a condition label (a :class:`Condition` member for Lp / Hp)."""
+    return _label(value, Condition, "condition")
+
+
+def condition_title(label: str) -> str:
+    """How a condition heads a table row or an axis: Lp / Hp for the thesis's, else as is."""
+    return label.label if isinstance(label, Condition) else str(label)
+
+
+def ordered_labels(labels: Iterable[str], kind: type[Group] | type[Condition]) -> tuple[str, ...]:
+    """Distinct labels: the thesis's (in its order: non-disabled, disabled; low, high)
+    first, then the study's own in order of first appearance."""
+    seen = list(dict.fromkeys(labels))
+    thesis = [m for m in kind if m in seen]
+    return (*thesis, *(x for x in seen if kind.recognize(x) is None))
 
 
 #: Table 4's rows (the ExFSR measures) and columns (the reference measures).
@@ -74,13 +120,18 @@ MIN_PARTICIPANTS = 3
 
 @dataclass(frozen=True, slots=True)
 class ParticipantRecord:
-    """One participant's trial: group, condition and measures (name -> value, NaN if
-    unavailable)."""
+    """One participant's trial: group and condition labels and measures (name -> value,
+    NaN if unavailable). Labels are normalized by :func:`group_label` and
+    :func:`condition_label` (the thesis's four become enum members)."""
 
     participant: str
-    group: Group
-    condition: Condition
+    group: str
+    condition: str
     measures: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "group", group_label(self.group))
+        object.__setattr__(self, "condition", condition_label(self.condition))
 
 
 def cohort_table(records: Iterable[ParticipantRecord]) -> pd.DataFrame:
@@ -89,8 +140,8 @@ def cohort_table(records: Iterable[ParticipantRecord]) -> pd.DataFrame:
     for r in records:
         row: dict[str, object] = {
             "participant": r.participant,
-            "group": r.group.value,
-            "condition": r.condition.value,
+            "group": str(r.group),
+            "condition": str(r.condition),
         }
         row.update({k: float(v) for k, v in r.measures.items()})
         rows.append(row)
@@ -142,17 +193,18 @@ def spearman(x: Sequence[float], y: Sequence[float]) -> Correlation:
 
 @dataclass(frozen=True, slots=True)
 class CorrelationTable:
-    """Table 4: ``cells[(row, condition, column)]``, per condition."""
+    """Table 4: ``cells[(row, condition, column)]``, per condition label."""
 
     rows: tuple[str, ...]
     columns: tuple[str, ...]
-    conditions: tuple[Condition, ...]
-    cells: Mapping[tuple[str, Condition, str], Correlation]
+    conditions: tuple[str, ...]
+    cells: Mapping[tuple[str, str, str], Correlation]
 
     def to_frame(self) -> pd.DataFrame:
-        """Rows (measure, Lp/Hp), columns the reference measures, cells ``rho(p)``."""
+        """Rows (measure, condition: Lp/Hp for the thesis's), columns the reference
+        measures, cells ``rho(p)``."""
         index = pd.MultiIndex.from_tuples(
-            [(r, c.label) for r in self.rows for c in self.conditions],
+            [(r, condition_title(c)) for r in self.rows for c in self.conditions],
             names=["measure", "condition"],
         )
         data = [
@@ -166,7 +218,7 @@ class CorrelationTable:
         return [
             {
                 "measure": r,
-                "condition": c.value,
+                "condition": str(c),
                 "versus": col,
                 "rho": cor.rho,
                 "p_value": cor.p_value,
@@ -180,11 +232,12 @@ def spearman_table(
     records: Iterable[ParticipantRecord],
     rows: Sequence[str] = TABLE4_ROWS,
     columns: Sequence[str] = TABLE4_COLUMNS,
-    conditions: Sequence[Condition] | None = None,
+    conditions: Sequence[str] | None = None,
 ) -> CorrelationTable:
     """Spearman correlations among participants between ``rows`` and ``columns``
-    measures, per condition (Table 4's layout). A measure missing for some participants
-    uses the others (the cell's ``n`` says how many)."""
+    measures, per condition label (Table 4's layout; default: every label of the
+    records, :func:`ordered_labels`). A measure missing for some participants uses the
+    others (the cell's ``n`` says how many)."""
     frame = cohort_table(records)
     missing = [m for m in (*rows, *columns) if m not in frame.columns]
     if missing:
@@ -194,13 +247,13 @@ def spearman_table(
             f"available: {available}"
         )
     conds = (
-        tuple(conditions)
+        tuple(condition_label(c) for c in conditions)
         if conditions is not None
-        else tuple(c for c in Condition if (frame["condition"] == c.value).any())
+        else ordered_labels(frame["condition"], Condition)
     )
-    cells: dict[tuple[str, Condition, str], Correlation] = {}
+    cells: dict[tuple[str, str, str], Correlation] = {}
     for c in conds:
-        sub = frame[frame["condition"] == c.value]
+        sub = frame[frame["condition"] == str(c)]
         for r in rows:
             for col in columns:
                 cells[(r, c, col)] = spearman(sub[r].to_numpy(float), sub[col].to_numpy(float))

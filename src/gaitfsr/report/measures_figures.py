@@ -3,7 +3,8 @@
 - :func:`toe_off_states_figure`: toe-off COM states over the standing foot's FSR (Fig. 9);
 - :func:`exfsr_step_figure`: one step's COM trajectory in its ExFSR, with the states
   where M_L(n) and M_U(n) are reached (Fig. 11);
-- :func:`cohort_figure`: per-participant trial measures by group and condition (Fig. 12).
+- :func:`cohort_figure`: per-participant trial measures by group and condition label
+  (Fig. 12; any labels, the thesis's keep its colours and markers).
 
 Inputs are values computed by ``gaitfsr.measures``; nothing new is computed except the
 curve samples drawn. Figures are :class:`matplotlib.figure.Figure` objects made without
@@ -13,6 +14,7 @@ pyplot's global state (Agg-safe, safe in worker processes).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -20,14 +22,23 @@ from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import EnvelopeLimit, FSRLimits, PolynomialLimit, quadratic_distance
-from gaitfsr.measures.cohort import Condition, Group, ParticipantRecord
+from gaitfsr.measures.cohort import (
+    Condition,
+    Group,
+    ParticipantRecord,
+    condition_title,
+    ordered_labels,
+)
 from gaitfsr.measures.exfsr import ExFSR, StepMargin
 from gaitfsr.measures.states import StepState
 
 #: Thesis Fig. 12 colours: low perturbation red, high perturbation dark blue.
-CONDITION_COLOURS = {Condition.LOW: "#d62728", Condition.HIGH: "#1f3b73"}
+CONDITION_COLOURS: dict[str, str] = {Condition.LOW: "#d62728", Condition.HIGH: "#1f3b73"}
 #: Thesis Fig. 9 / 12 markers: non-disabled '+' / circle, disabled triangle.
-GROUP_MARKERS = {Group.NON_DISABLED: "o", Group.DISABLED: "^"}
+GROUP_MARKERS: dict[str, str] = {Group.NON_DISABLED: "o", Group.DISABLED: "^"}
+#: For a study's own labels, in order of appearance (cycled): tab10 without the two above.
+OTHER_COLOURS = ("#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f")
+OTHER_MARKERS = ("s", "D", "v", "P", "X", "<", ">", "h")
 X_LABEL = "COM position x_nd (foot lengths; 0 = standing toe, -1 = heel)"
 V_LABEL = "COM velocity v_nd (relative to the BOS, / sqrt(g bh))"
 
@@ -157,45 +168,74 @@ def exfsr_step_figure(ex: ExFSR, step: StepState, margin: StepMargin) -> Figure:
     return fig
 
 
+def _styles(
+    labels: Sequence[str], thesis: Mapping[str, str], others: Sequence[str]
+) -> dict[str, str]:
+    """The thesis's style for its own labels, the next of ``others`` for each other one."""
+    out: dict[str, str] = {}
+    k = 0
+    for label in labels:
+        if label in thesis:
+            out[label] = thesis[label]
+        else:
+            out[label] = others[k % len(others)]
+            k += 1
+    return out
+
+
 def cohort_figure(
     records: Sequence[ParticipantRecord],
     measures: Sequence[tuple[str, str]] = FIG12_MEASURES,
     columns: int = 5,
 ) -> Figure:
-    """Fig. 12: one panel per measure; Lp / Hp on x (red / dark blue), non-disabled as
-    circles and disabled as triangles, one point per participant's trial."""
+    """Fig. 12: one panel per measure; each condition label at its own x (the thesis's
+    Lp / Hp in red / dark blue), each group label with its own marker (the thesis's
+    non-disabled as hollow circles, disabled as filled triangles), one point per
+    participant's trial."""
     if not records:
         raise InputError("cohort figure: no participant records")
+    conditions = ordered_labels((r.condition for r in records), Condition)
+    groups = ordered_labels((r.group for r in records), Group)
+    colours = _styles(conditions, CONDITION_COLOURS, OTHER_COLOURS)
+    markers = _styles(groups, GROUP_MARKERS, OTHER_MARKERS)
+    width = 0.6 / len(groups)  # the groups of one condition side by side
     rows = -(-len(measures) // columns)
-    fig = Figure(figsize=(2.6 * columns, 2.6 * rows))
+    fig = Figure(figsize=(max(2.6, 1.3 * len(conditions)) * columns, 2.6 * rows))
     rng = np.random.default_rng(0)  # fixed horizontal jitter, for legibility only
     for k, (name, label) in enumerate(measures):
         ax = fig.add_subplot(rows, columns, k + 1)
-        for ci, cond in enumerate(Condition):
-            for gi, group in enumerate(Group):
+        for ci, cond in enumerate(conditions):
+            for gi, group in enumerate(groups):
                 vals = [
                     float(r.measures.get(name, np.nan))
                     for r in records
-                    if r.condition is cond and r.group is group
+                    if r.condition == cond and r.group == group
                 ]
                 vals = [v for v in vals if np.isfinite(v)]
                 if not vals:
                     continue
-                xpos = ci + (gi - 0.5) * 0.3 + rng.uniform(-0.06, 0.06, len(vals))
+                centre = ci + (gi - (len(groups) - 1) / 2) * width
+                xpos = centre + rng.uniform(-0.2, 0.2, len(vals)) * width
                 ax.scatter(
                     xpos,
                     vals,
-                    marker=GROUP_MARKERS[group],
-                    facecolors="none" if group is Group.NON_DISABLED else CONDITION_COLOURS[cond],
-                    edgecolors=CONDITION_COLOURS[cond],
+                    marker=markers[group],
+                    facecolors="none" if group == Group.NON_DISABLED else colours[cond],
+                    edgecolors=colours[cond],
                     s=22,
-                    label=f"{group.value}, {cond.label}",
+                    label=f"{group}, {condition_title(cond)}",
                 )
-        ax.set_xticks([0, 1], [c.label for c in Condition])
-        ax.set_xlim(-0.6, 1.6)
+        ax.set_xticks(range(len(conditions)), [condition_title(c) for c in conditions])
+        ax.set_xlim(-0.6, len(conditions) - 0.4)
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
-    handles, labels = fig.axes[0].get_legend_handles_labels()
+    handles: list[Any] = []
+    labels: list[str] = []
+    for ax in fig.axes:  # every (group, condition) once, whichever panel has it
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
     if handles:
         fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
     fig.suptitle("Stability measures by group and condition (thesis Fig. 12)", fontsize=10)
