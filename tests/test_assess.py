@@ -384,3 +384,50 @@ def test_subject_fsr_is_solved_once_then_cached(
     second = assess_trial(trial, fsr="subject", strength="older-female")
     assert len(calls) == 1  # reused from the cache
     assert second.summary["measures"] == first.summary["measures"]
+
+
+def test_assess_out_under_a_file_exits_2_before_reading(
+    synthetic_high: tuple[Path, object], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    trial, _ = synthetic_high
+    afile = tmp_path / "AFILE"
+    afile.write_text("", encoding="utf-8")
+    code, _, err = _run(["assess", str(trial), "--out", str(afile / "sub")], capsys)
+    assert code == 2
+    assert "AFILE is a file" in _one_line_error(err)
+
+
+def test_a_rerun_says_which_outputs_it_replaced(
+    synthetic_high: tuple[Path, object], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    trial, _ = synthetic_high
+    out = tmp_path / "o"
+    code, _, err = _run(["assess", str(trial), "--out", str(out), "--json"], capsys)
+    assert code == 0 and "warning: replaced" not in err
+    code, _, err = _run(["assess", str(trial), "--out", str(out), "--json"], capsys)
+    assert code == 0
+    assert (
+        f"gaitfsr assess: warning: replaced steps.csv, summary.json, report.html in {out}"
+        in err.splitlines()
+    )
+
+
+def test_a_named_perturbation_replaces_the_detected_one(
+    synthetic_high: tuple[Path, object], tmp_path: Path
+) -> None:
+    import csv
+
+    from gaitfsr.assess import assess_trial
+    from gaitfsr.measures.states import PerturbationCondition
+
+    trial, _ = synthetic_high  # the platform moves vertically at 3 Hz, 2.5 cm
+    named = PerturbationCondition.parse("rotation 1Hz 5deg")
+    result = assess_trial(trial, out_dir=tmp_path / "o", perturbation=named)
+    found = result.summary["perturbation"]
+    assert found["kind"] == "rotation" and found["frequency_hz"] == 1.0
+    assert found["method"].startswith("named by the study")
+    assert found["detected"]["kind"] == "vertical"
+    assert result.summary["fsr_source"]["choice"] == "thesis"
+    assert any("the named one was used" in w for w in result.summary["warnings"])
+    with result.files["steps"].open() as handle:
+        assert {r["perturbation_kind"] for r in csv.DictReader(handle)} == {"rotation"}

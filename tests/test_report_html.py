@@ -320,3 +320,14 @@ def test_exfsr_strip_draws_every_step_and_marks_the_ones_outside() -> None:
     lower = top.get_lines()[0]
     xs, ys = np.asarray(lower.get_xdata()[:60]), np.asarray(lower.get_ydata()[:60])
     np.testing.assert_allclose(ys, -0.3 * (xs - 1.2) - 0.3)
+
+
+def test_report_header_rounds_the_subject_as_a_lab_records_it() -> None:
+    from gaitfsr.report.html import assessment_report
+
+    subject = {"height_m": 1.7197099609375, "mass_kg": 55.32619857788086, "source": "file"}
+    page = render_report(assessment_report({"subject": subject}, [], figures=()))
+    assert "1.72 m, 55.3 kg (file)" in page
+    assert "1.7197" not in page and "55.326" not in page
+    unknown = render_report(assessment_report({"subject": {"source": "x"}}, [], figures=()))
+    assert "? m, ? kg (x)" in unknown

@@ -32,14 +32,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.errors import ComputationError, InputError, require_in_range
+from gaitfsr.errors import ComputationError, InputError
 from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.jsonio import atomic_write_text, to_json
+from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
 from gaitfsr.mocap.markersets import MarkerSet
 from gaitfsr.mocap.trial import Trial
+from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.perturbation import Perturbation
 
 if TYPE_CHECKING:
@@ -47,9 +48,8 @@ if TYPE_CHECKING:
 
 #: File types ``assess`` reads (lower-case suffixes).
 TRIAL_SUFFIXES: tuple[str, ...] = (".c3d", ".trc")
-#: Plausible adult or child body heights (m) and masses (kg) accepted from flags or files.
-HEIGHT_RANGE_M = (0.5, 2.5)
-MASS_RANGE_KG = (10.0, 300.0)
+#: The output files of one trial, in ``out_dir``.
+OUTPUT_FILES: tuple[str, ...] = ("steps.csv", "summary.json", "report.html")
 #: Version of summary.json's layout.
 SUMMARY_SCHEMA = 1
 
@@ -145,8 +145,8 @@ def body_values(
             f"give {' and '.join(f for _, f in missing)} (height in metres, mass in kg)"
         )
     assert height is not None and mass is not None
-    h = require_in_range("height (m)", height, *HEIGHT_RANGE_M, unit="m")
-    m = require_in_range("mass (kg)", mass, *MASS_RANGE_KG, unit="kg")
+    h = require_plausible_height(height, "height (m)")
+    m = require_plausible_mass(mass, "mass (kg)")
     sources = []
     sources.append("height from " + ("--height" if height_m is not None else "file"))
     sources.append("mass from " + ("--mass" if mass_kg is not None else "file"))
@@ -159,12 +159,14 @@ class AssessmentResult:
 
     ``summary`` holds JSON-ready values only (see ``docs/guide-assess.md`` for its keys);
     ``files`` maps ``steps``/``summary``/``report`` to the written paths (empty when no
-    ``out_dir`` was given).
+    ``out_dir`` was given); ``replaced`` lists those that existed before and were
+    overwritten (reruns rewrite their outputs; the command says which it replaced).
     """
 
     trial_path: Path
     summary: Mapping[str, Any]
     files: Mapping[str, Path] = field(default_factory=dict)
+    replaced: tuple[Path, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {**self.summary, "files": {k: str(v) for k, v in self.files.items()}}
@@ -575,8 +577,13 @@ def assess_trial(
     events: EventMethod | str = EventMethod.AUTO,
     strength: str = "young-male",
     progress: Callable[[str], None] | None = None,
+    perturbation: PerturbationCondition | None = None,
 ) -> AssessmentResult:
     """Assess one trial (see the module docstring); write the outputs when ``out_dir``.
+
+    ``perturbation``: the trial's condition as the study names it (a cohort manifest's
+    ``perturbation`` column); it replaces the one detected from platform markers for every
+    step and the FSR source, and a platform that disagrees in kind is a warning.
 
     ``events``: how heel strikes and toe-offs are found (``mocap/events.py``; ``auto``
     uses force plates where they saw the event, kinematics elsewhere). ``strength``: the
@@ -601,16 +608,15 @@ def assess_trial(
     trial_path = trials[0]
     spec = FSRSpec.parse(fsr)
     method = EventMethod.parse(events)
-    for value, rng, name in (
-        (height_m, HEIGHT_RANGE_M, "--height (m)"),
-        (mass_kg, MASS_RANGE_KG, "--mass (kg)"),
-    ):
-        if value is not None:  # checked before the (slower) read, so a typo fails at once
-            require_in_range(name, value, *rng)
+    # checked before the (slower) read, so a typo fails at once
+    if height_m is not None:
+        require_plausible_height(height_m, "--height (m)")
+    if mass_kg is not None:
+        require_plausible_mass(mass_kg, "--mass (kg)")
     mset = load_markerset(markers) if markers is not None else None
     target = Path(out_dir) if out_dir is not None else None
-    if target is not None and target.exists() and not target.is_dir():
-        raise InputError(f"--out {target} exists and is not a folder")
+    if target is not None:
+        require_writable(target, "--out", folder=True)
 
     from gaitfsr.measures.trial_measures import compute_trial_measures
     from gaitfsr.mocap.steps import step_states
@@ -641,6 +647,17 @@ def assess_trial(
             foot_length_m=foot_length,
         )
     platform = platform_record(trial)
+    detected = platform.condition
+    if perturbation is not None:
+        states = replace(
+            states, steps=tuple(replace(st, condition=perturbation) for st in states.steps)
+        )
+        if platform.time_s is not None and detected.kind is not perturbation.kind:
+            warnings.append(
+                f"the platform markers show a {detected.kind.value} perturbation, the "
+                f"study names {perturbation.kind.value}: the named one was used"
+            )
+        platform = replace(platform, condition=perturbation, note="")
     stage("measures")
     limits_of, source_name = limits_resolver(spec, trial, platform, strength)
     measures = compute_trial_measures(states, limits=limits_of)
@@ -654,18 +671,26 @@ def assess_trial(
         "source": body_source,
         "markers": mset.name if mset is not None else "detected preset",
     }
-    perturbation = {
+    if perturbation is not None:
+        how = "named by the study (cohort manifest column 'perturbation')"
+    elif platform.time_s is not None:
+        how = "platform markers, dominant sinusoid (mocap/platform.py)"
+    else:
+        how = "none: no platform markers"
+    found = {
         **platform.condition.to_dict(),
-        "method": "platform markers, dominant sinusoid (mocap/platform.py)"
-        if platform.time_s is not None
-        else "none: no platform markers",
+        "method": how,
         "per_step": _condition_counts(states),
     }
-    summary = build_summary(trial_path, subject, states, measures, spec, perturbation, warnings)
+    if perturbation is not None and platform.time_s is not None:
+        found["detected"] = detected.to_dict()
+    summary = build_summary(trial_path, subject, states, measures, spec, found, warnings)
     rows = step_rows(states, measures)
     files: dict[str, Path] = {}
+    replaced: tuple[Path, ...] = ()
     if target is not None:
         stage("report")
+        replaced = tuple(target / n for n in OUTPUT_FILES if (target / n).exists())
         target.mkdir(parents=True, exist_ok=True)
         files["steps"] = write_steps_csv(rows, target / "steps.csv")
         files["summary"] = target / "summary.json"
@@ -673,7 +698,7 @@ def assess_trial(
         files["report"] = write_assessment_report(
             target / "report.html", summary, rows, states, limits_of, platform
         )
-    return AssessmentResult(trial_path, summary, files)
+    return AssessmentResult(trial_path, summary, files, replaced)
 
 
 def write_assessment_report(
@@ -710,6 +735,11 @@ def assess_for_cohort(row: ManifestRow, trial_dir: Path, fsr: FSRSpec) -> dict[s
     summary's flat ``cohort_values`` (one column each in cohort.csv).
     """
     result = assess_trial(
-        row.trial, height_m=row.height_m, mass_kg=row.mass_kg, fsr=fsr, out_dir=trial_dir
+        row.trial,
+        height_m=row.height_m,
+        mass_kg=row.mass_kg,
+        fsr=fsr,
+        out_dir=trial_dir,
+        perturbation=row.perturbation,
     )
     return dict(result.summary.get("cohort_values", {}))

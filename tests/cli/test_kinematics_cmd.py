@@ -83,3 +83,29 @@ def test_bad_inputs_exit_2(
     assert main(["kinematics", str(trial), "--out", str(out), "--markers", "nope"]) == 2
     assert main(["kinematics", str(trial), "--out", str(out), "--markers", "thesis-plates"]) == 2
     assert "LFH" in capsys.readouterr().err
+
+
+def test_out_folder_is_created_and_a_replaced_file_is_named(
+    shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    trial = shared_data / "treadmill/treadmill_no_events.c3d"
+    out = tmp_path / "new" / "deeper" / "k.csv"
+    assert main(["kinematics", str(trial), "--out", str(out), "--json"]) == 0
+    assert out.is_file() and "warning" not in capsys.readouterr().err
+    assert main(["kinematics", str(trial), "--out", str(out), "--json"]) == 0
+    assert capsys.readouterr().err.strip() == f"gaitfsr kinematics: warning: replaced {out}"
+    afile = tmp_path / "AFILE"
+    afile.write_text("", encoding="utf-8")
+    assert main(["kinematics", str(trial), "--out", str(afile / "k.csv")]) == 2
+    assert "AFILE is a file" in capsys.readouterr().err
+
+
+def test_kinematics_takes_the_one_body_range(
+    shared_data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    trial = shared_data / "overground/PlugInC3D.c3d"
+    out = tmp_path / "k.csv"
+    argv = ["kinematics", str(trial), "--out", str(out), "--height", "1.75"]
+    assert main([*argv, "--mass", "7"]) == 2  # 5-350 kg was accepted here alone
+    assert "--mass must lie in [10, 300] kg" in capsys.readouterr().err
+    assert not out.exists()

@@ -2,7 +2,11 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -59,3 +63,41 @@ def test_cli_bad_input_exit_code_2(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["model", "info", "--height", "-1"]) == 2
     assert "height_m" in capsys.readouterr().err
     assert main(["model", "info", "--strength", "weak"]) == 2
+
+
+@pytest.mark.parametrize(
+    ("height", "mass"), [(1.75, 7.0), (1.75, 320.0), (0.45, 60.0), (2.6, 60.0), (1.75, 9.9)]
+)
+def test_one_body_range_for_every_reader_and_command(
+    tmp_path: Path, height: float, mass: float
+) -> None:
+    """The model, assess, kinematics, C3D metadata and sweep condition files refuse the
+    same bodies (model/anthropometry.py), and accept the same ones."""
+    from gaitfsr import cohort_run
+    from gaitfsr.assess import body_values
+    from gaitfsr.cli.mocap_cmd import subject_for
+    from gaitfsr.fsr.conditions import load_conditions
+    from gaitfsr.mocap import c3d
+    from gaitfsr.mocap.trial import Subject
+    from gaitfsr.model import anthropometry
+
+    trial: Any = SimpleNamespace(subject=Subject(), path="t.c3d")
+    conditions = tmp_path / "c.csv"
+    conditions.write_text(f"kind,height_m,mass_kg\nnone,{height},{mass}\n", encoding="utf-8")
+    params = {"PROCESSING": {"HEIGHT": np.array([height * 1000.0]), "BODYMASS": np.array([mass])}}
+    checks = [
+        lambda: winter(height, mass),
+        lambda: body_values(Path("t.c3d"), None, None, height, mass),
+        lambda: body_values(Path("t.c3d"), height, mass, None, None),
+        lambda: subject_for(trial, height, mass),
+        lambda: c3d._subject("t.c3d", params),
+        lambda: load_conditions(conditions),
+    ]
+    for check in checks:
+        with pytest.raises(InputError, match=r"\[0\.5, 2\.5\] m|\[10, 300\] kg"):
+            check()
+    ok = {"PROCESSING": {"HEIGHT": np.array([2500.0]), "BODYMASS": np.array([10.0])}}
+    assert c3d._subject("t.c3d", ok).mass_kg == 10.0
+    assert subject_for(trial, 0.5, 300.0).mass_kg == 300.0
+    assert cohort_run.HEIGHT_RANGE_M is anthropometry.HEIGHT_RANGE_M
+    assert cohort_run.MASS_RANGE_KG is anthropometry.MASS_RANGE_KG

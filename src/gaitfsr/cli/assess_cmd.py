@@ -24,6 +24,7 @@ from rich.progress import (
 
 from gaitfsr.cli.common import add_json_flag, emit_json
 from gaitfsr.errors import EXIT_OK, GaitfsrError
+from gaitfsr.jsonio import require_writable
 from gaitfsr.mocap.events import EventMethod
 
 #: The stages assess reports to its progress callback.
@@ -37,11 +38,13 @@ ASSESS_EXAMPLE = """examples:
 COHORT_EXAMPLE = """examples:
   gaitfsr cohort study/manifest.csv --out study-results --workers 2
 
-manifest.csv (relative trial paths are read from the manifest's folder):
-  participant,group,condition,trial,height_m,mass_kg
-  P01,non-disabled,low,P01_low.c3d,1.79,78.5
-  P01,non-disabled,high,P01_high.c3d,1.79,78.5
-  P02,disabled,low,P02_low.c3d,,
+manifest.csv (relative trial paths are read from the manifest's folder; groups and
+conditions are the study's own labels; the thesis's non-disabled/disabled and low/high
+(Lp/Hp) get its Table 4 layout; perturbation is optional, empty = platform markers):
+  participant,group,condition,trial,height_m,mass_kg,perturbation
+  P01,older,level,P01_level.c3d,1.79,78.5,none
+  P01,older,slip,P01_slip.c3d,1.79,78.5,vertical 3Hz 2cm
+  P02,stroke,level,P02_level.c3d,,,
 """
 DEMO_EXAMPLE = """examples:
   gaitfsr demo --out demo-out
@@ -134,14 +137,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         description=(
             "Run `assess` on every trial listed in a manifest, in parallel processes, then "
             "write cohort.csv (a row per trial), correlations.csv (Spearman rho and p per "
-            "measure pair and condition, thesis Table 4) and a Fig. 12-style figure. A "
+            "measure pair and condition label, thesis Table 4) and a Fig. 12-style figure "
+            "(a marker per group label, a column per condition label). A "
             "failed trial is reported and the others go on; a re-run resumes."
         ),
         epilog=COHORT_EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     cohort.add_argument(
-        "manifest", help="CSV: participant,group,condition,trial[,height_m,mass_kg]"
+        "manifest",
+        help="CSV: participant,group,condition,trial[,height_m,mass_kg,perturbation]",
     )
     cohort.add_argument("--out", required=True, metavar="DIR", help="output folder")
     cohort.add_argument(
@@ -189,6 +194,8 @@ def run_assess(args: argparse.Namespace) -> int:
     trials = find_trials(args.trial)
     fsr = FSRSpec.parse(args.fsr)
     out_root = Path(args.out) if args.out else None
+    if out_root is not None:
+        require_writable(out_root, "--out", folder=True)  # before any trial is read
     results: list[Any] = []
     failures: list[tuple[Path, str]] = []
     code = EXIT_OK
@@ -223,6 +230,12 @@ def run_assess(args: argparse.Namespace) -> int:
                 code = max(code, exc.exit_code)
             else:
                 results.append(result)
+                if result.replaced:
+                    names = ", ".join(p.name for p in result.replaced)
+                    print(
+                        f"gaitfsr assess: warning: replaced {names} in {out_dir}",
+                        file=sys.stderr,
+                    )
     if args.json:
         if len(trials) == 1:
             emit_json(results[0].to_dict())

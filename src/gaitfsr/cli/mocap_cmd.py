@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 from rich.console import Console
 
 from gaitfsr.cli.common import add_json_flag, emit_json
-from gaitfsr.errors import InputError, require_in_range
+from gaitfsr.errors import InputError
+from gaitfsr.jsonio import require_writable
 from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.com import ComMethod
 from gaitfsr.mocap.kinematics_table import kinematics_table
 from gaitfsr.mocap.markersets import load_markerset
 from gaitfsr.mocap.trial import Subject, Trial
+from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -52,9 +56,9 @@ def subject_for(trial: Trial, height: float | None, mass: float | None) -> Subje
     """The file's subject with --height/--mass applied; InputError naming what is missing."""
     s = trial.subject
     if height is not None:
-        s = replace(s, height_m=require_in_range("--height", height, 0.5, 2.5, "m"))
+        s = replace(s, height_m=require_plausible_height(height, "--height"))
     if mass is not None:
-        s = replace(s, mass_kg=require_in_range("--mass", mass, 5.0, 350.0, "kg"))
+        s = replace(s, mass_kg=require_plausible_mass(mass, "--mass"))
     missing = [opt for opt, v in (("--height", s.height_m), ("--mass", s.mass_kg)) if v is None]
     if missing:
         raise InputError(
@@ -65,18 +69,22 @@ def subject_for(trial: Trial, height: float | None, mass: float | None) -> Subje
 
 
 def run_kinematics(args: argparse.Namespace) -> int:
+    out = require_writable(Path(args.out))  # before the trial is read and processed
     given = None
     if args.height is not None and args.mass is not None:
         given = Subject(
-            height_m=require_in_range("--height", args.height, 0.5, 2.5, "m"),
-            mass_kg=require_in_range("--mass", args.mass, 5.0, 350.0, "kg"),
+            height_m=require_plausible_height(args.height, "--height"),
+            mass_kg=require_plausible_mass(args.mass, "--mass"),
         )
     trial = read_trial(args.trial, subject=given)
     trial = replace(trial, subject=subject_for(trial, args.height, args.mass))
     ms = load_markerset(args.markers) if args.markers else None
     method = ComMethod(args.com_method) if args.com_method else None
     table = kinematics_table(trial, ms, method)
-    table.write_csv(args.out)
+    existed = out.exists()
+    table.write_csv(out)
+    if existed:  # reruns rewrite their output, but never silently
+        print(f"gaitfsr kinematics: warning: replaced {out}", file=sys.stderr)
     summary = {"trial": trial.path, "out": args.out, "rate_hz": trial.rate_hz, **table.summary()}
     if args.json:
         emit_json(summary)

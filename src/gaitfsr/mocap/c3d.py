@@ -57,6 +57,7 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.c3d_format import C3DLayout, check_c3d_structure, read_c3d_arrays
 from gaitfsr.mocap.trial import Event, ForcePlate, Subject, Trial
+from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
 
 __all__ = [
     "Backend",
@@ -88,9 +89,8 @@ _PIG_AXIS_PREFIXES = frozenset(
     }
 )  # fmt: skip
 
-#: Human ranges used to catch unit mix-ups in metadata (PROCESSING group).
-HEIGHT_RANGE_M = (0.5, 2.5)
-MASS_RANGE_KG = (5.0, 350.0)
+#: Human ranges used to catch unit mix-ups in metadata (PROCESSING group): the body's
+#: are the model's one range (HEIGHT_RANGE_M, MASS_RANGE_KG from model/anthropometry.py).
 LEG_LENGTH_RANGE_M = (0.2, 1.5)
 
 #: Plausible median distance of a body's markers from their centre (m). Outside it the

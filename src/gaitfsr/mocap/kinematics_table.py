@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import os
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -55,10 +56,12 @@ class KinematicsTable:
     max_gap_s: float
 
     def write_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write the columns as CSV (header row, one row per frame, NaN as empty)."""
+        """Write the columns as CSV (header row, one row per frame, NaN as empty); the
+        parent folder is created, as every command's outputs are."""
         names = list(self.columns)
         data = np.column_stack([self.columns[n] for n in names])
         try:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
             with open(path, "w", newline="", encoding="utf-8") as fh:
                 writer = csv.writer(fh)
                 writer.writerow(names)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -394,6 +395,14 @@ def _perturbation_text(perturbation: Mapping[str, Any]) -> str:
     return ", ".join(parts)
 
 
+def _rounded(value: object, decimals: int) -> str:
+    """A body value as a lab records it (height to the cm, mass to 0.1 kg); summary.json
+    keeps the full precision."""
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+        return f"{value:.{decimals}f}"
+    return "?"
+
+
 def assessment_report(
     summary: Mapping[str, Any],
     step_rows: Sequence[Mapping[str, Any]],
@@ -420,8 +429,8 @@ def assessment_report(
         ("trial", str(summary.get("trial", ""))),
         (
             "subject",
-            f"{subject.get('height_m', '?')} m, {subject.get('mass_kg', '?')} kg "
-            f"({subject.get('source', '')})",
+            f"{_rounded(subject.get('height_m'), 2)} m, {_rounded(subject.get('mass_kg'), 1)} "
+            f"kg ({subject.get('source', '')})",
         ),
         ("steps", f"{summary.get('n_steps', 0)} ({summary.get('n_valid_steps', 0)} valid)"),
         ("perturbation found", _perturbation_text(perturbation)),
