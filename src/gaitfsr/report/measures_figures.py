@@ -236,8 +236,11 @@ def cohort_figure(
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
+    ncol = max(1, min(len(labels), 6))
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8)
+    legend_rows = -(-len(labels) // ncol)
+    bottom = min(0.4, (0.1 + 0.2 * legend_rows) / fig.get_figheight())  # inches to fraction
     fig.suptitle("Stability measures by group and condition (thesis Fig. 12)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.96))
+    fig.tight_layout(rect=(0, bottom, 1, 0.96))
     return fig
