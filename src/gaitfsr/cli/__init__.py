@@ -13,7 +13,13 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from gaitfsr.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, GaitfsrError, Interrupted
+from gaitfsr.cli.common import one_line_warnings
+from gaitfsr.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    GaitfsrError,
+    Interrupted,
+)
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -44,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
+    one_line_warnings()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
