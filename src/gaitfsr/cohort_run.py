@@ -398,7 +398,8 @@ def run_trials(
         else:
             _run_pool(pending, out, fn, min(n_workers, len(pending)), finish)
     except KeyboardInterrupt as exc:  # kept: what a rerun will reuse
-        raise Interrupted(sum(_load_saved(out, r) is not None for r in todo), "trials") from exc
+        kept = sum(_load_saved(out, r, settings) is not None for r in todo)
+        raise Interrupted(kept, "trials") from exc
     return CohortRun(tuple(results[r.key] for r in todo), out)
 
 
