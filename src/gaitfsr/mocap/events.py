@@ -254,11 +254,19 @@ def bridge_gaps(
     return out, long_gap
 
 
+@functools.lru_cache(maxsize=32)
+def _butter2(normalized_cutoff: float) -> tuple[FloatArray, FloatArray]:
+    # designing the filter costs more than running it on a few seconds of markers, and
+    # the live path (gaitfsr live) filters short windows many times a second
+    b, a = butter(2, normalized_cutoff)
+    return np.asarray(b, dtype=float), np.asarray(a, dtype=float)
+
+
 def lowpass(xyz: FloatArray, rate_hz: float, cutoff_hz: float) -> FloatArray:
     """Zero-lag Butterworth low-pass (2nd order, forward-backward) along time."""
     if cutoff_hz >= 0.5 * rate_hz:
         return xyz
-    b, a = butter(2, cutoff_hz / (0.5 * rate_hz))
+    b, a = _butter2(cutoff_hz / (0.5 * rate_hz))
     padlen = min(3 * max(len(a), len(b)), xyz.shape[0] - 1)
     return np.asarray(filtfilt(b, a, xyz, axis=0, padlen=padlen))
 

@@ -1,0 +1,527 @@
+"""Lab Streaming Layer: the MoCap stream layout, the replay, and the live inlet loop.
+
+Layout (XDF "MoCap Meta Data", which the vendors' LSL apps follow): a stream of type
+``MoCap``, ``float32``, three channels per marker. ``desc/channels/channel`` gives each
+channel's ``label`` (e.g. ``LHEE_X``), ``marker`` (``LHEE``), ``type`` (``PositionX``,
+``PositionY``, ``PositionZ``) and ``unit`` (``millimeters``); ``desc/setup/markers/marker/label``
+lists the markers. A stream that gives only channel labels (``LHEE_X``, ``LHEE.x``,
+``Subject:LHEE_X``) or only the marker list (3 channels each, in order) is read too.
+A channel at exactly 0 in all three coordinates is an occluded marker (Vicon's way).
+
+``gaitfsr replay`` adds a ``desc/gaitfsr`` element: the file's own clock (a replay's
+time stamps are ``lsl_origin_s + (t_file - file_origin_s) / speed``, so the live side
+recovers the file's times) and the file's subject data. Other streams are on their own
+LSL clock.
+
+Network: liblsl is configured for this machine only (``LOOPBACK_CONFIG``: resolve scope
+``machine``, IPv4 127.0.0.1, no IPv6) unless the caller passes a lab's ``lsl_api.cfg``
+(``--lsl-config``) or ``LSLAPICFG`` is already set. liblsl reads its configuration once,
+when first used, so :func:`pylsl_module` must be called before anything else touches it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from gaitfsr.errors import InputError
+
+FloatArray = npt.NDArray[np.float64]
+
+#: liblsl settings that keep discovery and data on the loopback interface.
+LOOPBACK_CONFIG = """\
+; written by gaitfsr: LSL on this machine only (loopback)
+[ports]
+IPv6 = disable
+[multicast]
+ResolveScope = machine
+ListenAddress = 127.0.0.1
+AddressesOverride = {127.0.0.1}
+[lab]
+KnownPeers = {127.0.0.1}
+[log]
+level = -3
+"""
+
+#: The stream of per-step results: one JSON text sample per step (steps.csv's fields).
+STEPS_STREAM = "gaitfsr-steps"
+
+_UNITS_TO_M = {
+    "m": 1.0,
+    "meter": 1.0,
+    "meters": 1.0,
+    "metre": 1.0,
+    "metres": 1.0,
+    "cm": 1e-2,
+    "centimeters": 1e-2,
+    "centimetres": 1e-2,
+    "mm": 1e-3,
+    "millimeter": 1e-3,
+    "millimeters": 1e-3,
+    "millimetre": 1e-3,
+    "millimetres": 1e-3,
+}
+
+_lock = threading.Lock()
+_configured: str | None = None
+
+
+def pylsl_module(config: str | os.PathLike[str] | None = None) -> ModuleType:
+    """pylsl, with liblsl configured first (module docstring); the first call decides."""
+    global _configured
+    with _lock:
+        if _configured is None:
+            if config is not None:
+                path = Path(config)
+                if not path.is_file():
+                    raise InputError(f"--lsl-config {path}: no such file")
+                os.environ["LSLAPICFG"] = str(path.resolve())
+            elif "LSLAPICFG" not in os.environ:
+                folder = Path(tempfile.gettempdir()) / "gaitfsr-lsl"
+                folder.mkdir(exist_ok=True)
+                path = folder / "lsl_api.cfg"
+                if not path.is_file() or path.read_text() != LOOPBACK_CONFIG:
+                    path.write_text(LOOPBACK_CONFIG)
+                os.environ["LSLAPICFG"] = str(path)
+            _configured = os.environ["LSLAPICFG"]
+        elif config is not None and Path(config).resolve() != Path(_configured).resolve():
+            raise InputError("liblsl is already configured in this process; --lsl-config ignored")
+    import pylsl  # lazy: loads liblsl, which must see LSLAPICFG first
+
+    module: ModuleType = pylsl
+    return module
+
+
+# --------------------------------------------------------------------------- layout
+
+
+@dataclass(frozen=True, slots=True)
+class StreamClock:
+    """Maps LSL time stamps to the stream's clock: ``t = file_origin_s + (ts -
+    lsl_origin_s) * speed`` (a plain LSL stream: origins 0, speed 1). A NaN
+    ``lsl_origin_s`` (a replay) is anchored at the first frame's stamp (:meth:`anchored`)."""
+
+    lsl_origin_s: float = 0.0
+    file_origin_s: float = 0.0
+    speed: float = 1.0
+
+    def anchored(self, first_stamp_s: float) -> StreamClock:
+        if math.isfinite(self.lsl_origin_s):
+            return self
+        return StreamClock(float(first_stamp_s), self.file_origin_s, self.speed)
+
+    def to_stream(self, stamps: npt.ArrayLike) -> FloatArray:
+        ts = np.asarray(stamps, dtype=float)
+        return np.asarray(self.file_origin_s + (ts - self.lsl_origin_s) * self.speed)
+
+
+@dataclass(frozen=True, slots=True)
+class StreamLayout:
+    """What a MoCap stream carries: marker labels (channel order), the factor from its
+    unit to metres, the nominal rate, the clock mapping and any subject data."""
+
+    labels: tuple[str, ...]
+    scale_to_m: float
+    rate_hz: float
+    unit: str
+    clock: StreamClock = field(default_factory=StreamClock)
+    subject: dict[str, float] = field(default_factory=dict)
+    source: str = ""
+    notes: tuple[str, ...] = ()
+
+    def frames_m(self, samples: npt.ArrayLike) -> FloatArray:
+        """``(n, 3 * n_markers)`` samples -> ``(n, n_markers, 3)`` metres, NaN occluded."""
+        data = np.asarray(samples, dtype=float).reshape(-1, len(self.labels), 3)
+        occluded = np.all(data == 0.0, axis=2)
+        out = data * self.scale_to_m
+        out[occluded] = np.nan
+        return out
+
+
+_AXIS_SUFFIX = re.compile(r"^(?P<marker>.+?)[\s_.:\-]?(?P<axis>[XYZxyz])$")
+
+
+def _text(node: Any, name: str) -> str:
+    return str(node.child_value(name) or "").strip()
+
+
+def _children(parent: Any, name: str) -> list[Any]:
+    out = []
+    node = parent.child(name)
+    while not node.empty():
+        out.append(node)
+        node = node.next_sibling(name)
+    return out
+
+
+def parse_layout(info: Any) -> StreamLayout:
+    """The layout of a resolved stream (``pylsl.StreamInfo``); InputError if unusable."""
+    n = int(info.channel_count())
+    rate = float(info.nominal_srate())
+    name = str(info.name())
+    if n == 0 or n % 3:
+        raise InputError(
+            f"LSL stream {name!r} has {n} channels; a marker stream has 3 per marker (x, y, z)"
+        )
+    if rate <= 0:
+        raise InputError(
+            f"LSL stream {name!r} has no nominal rate (irregular); the motion-capture app "
+            "must declare its frame rate"
+        )
+    desc = info.desc()
+    notes: list[str] = []
+    labels: list[str] = []
+    units: set[str] = set()
+    channels = _children(desc.child("channels"), "channel")
+    if len(channels) == n:
+        for k in range(0, n, 3):
+            trio = channels[k : k + 3]
+            marker = _text(trio[0], "marker")
+            if not marker:
+                match = _AXIS_SUFFIX.match(_text(trio[0], "label"))
+                marker = match.group("marker") if match else ""
+            kinds = [_text(c, "type").lower() for c in trio]
+            if any(kinds) and kinds != ["positionx", "positiony", "positionz"]:
+                raise InputError(
+                    f"LSL stream {name!r}: channels {k}-{k + 2} are {kinds}, expected "
+                    "PositionX, PositionY, PositionZ"
+                )
+            labels.append(marker.split(":")[-1] or f"M{k // 3 + 1}")
+            units.update(_text(c, "unit").lower() for c in trio)
+    else:
+        markers = _children(desc.child("setup").child("markers"), "marker")
+        if len(markers) * 3 == n:
+            labels = [_text(m, "label").split(":")[-1] for m in markers]
+        else:
+            raise InputError(
+                f"LSL stream {name!r} describes no marker labels (desc/channels/channel or "
+                "desc/setup/markers); enable the app's metadata, or map labels by position "
+                "with --markers FILE.toml"
+            )
+    units.discard("")
+    if len(units) > 1:
+        raise InputError(f"LSL stream {name!r} mixes units {sorted(units)}")
+    unit = units.pop() if units else ""
+    if not unit:
+        unit = "millimeters"
+        notes.append(f"stream {name!r} gives no unit: millimetres assumed (the vendors' default)")
+    if unit not in _UNITS_TO_M:
+        raise InputError(f"LSL stream {name!r}: unknown position unit {unit!r}")
+    if len(set(labels)) != len(labels):
+        raise InputError(f"LSL stream {name!r}: marker labels repeat")
+    ext = desc.child("gaitfsr")
+    clock = StreamClock()
+    subject: dict[str, float] = {}
+    if not ext.empty():
+        clock = StreamClock(
+            float(_text(ext, "lsl_origin_s") or 0.0),
+            float(_text(ext, "file_origin_s") or 0.0),
+            float(_text(ext, "speed") or 1.0),
+        )
+        sub = ext.child("subject")
+        for key in ("height_m", "mass_kg", "leg_length_m"):
+            value = _text(sub, key)
+            if value:
+                subject[key] = float(value)
+    manufacturer = _text(desc.child("acquisition"), "manufacturer")
+    return StreamLayout(
+        tuple(labels),
+        _UNITS_TO_M[unit],
+        rate,
+        unit,
+        clock,
+        subject,
+        source=f"{name} ({manufacturer or 'unknown app'}, {len(labels)} markers, {rate:g} Hz)",
+        notes=tuple(notes),
+    )
+
+
+def marker_stream_info(
+    pylsl: ModuleType,
+    name: str,
+    labels: Sequence[str],
+    rate_hz: float,
+    *,
+    unit: str = "millimeters",
+    clock: StreamClock | None = None,
+    subject: dict[str, float] | None = None,
+    source_id: str | None = None,
+) -> Any:
+    """A ``StreamInfo`` in the vendors' MoCap layout (module docstring)."""
+    info = pylsl.StreamInfo(
+        name,
+        "MoCap",
+        3 * len(labels),
+        float(rate_hz),
+        pylsl.cf_float32,
+        source_id or f"gaitfsr-replay-{name}",
+    )
+    desc = info.desc()
+    channels = desc.append_child("channels")
+    for label in labels:
+        for axis in "XYZ":
+            ch = channels.append_child("channel")
+            ch.append_child_value("label", f"{label}_{axis}")
+            ch.append_child_value("marker", label)
+            ch.append_child_value("type", f"Position{axis}")
+            ch.append_child_value("unit", unit)
+    markers = desc.append_child("setup").append_child("markers")
+    for label in labels:
+        markers.append_child("marker").append_child_value("label", label)
+    acq = desc.append_child("acquisition")
+    acq.append_child_value("manufacturer", "gaitfsr")
+    acq.append_child_value("model", "replay")
+    if clock is not None or subject:
+        ext = desc.append_child("gaitfsr")
+        c = clock or StreamClock()
+        ext.append_child_value("lsl_origin_s", repr(c.lsl_origin_s))
+        ext.append_child_value("file_origin_s", repr(c.file_origin_s))
+        ext.append_child_value("speed", repr(c.speed))
+        sub = ext.append_child("subject")
+        for key, value in (subject or {}).items():
+            sub.append_child_value(key, repr(float(value)))
+    return info
+
+
+# --------------------------------------------------------------------------- replay
+
+
+@dataclass(frozen=True, slots=True)
+class Faults:
+    """Faults a replay injects (for tests and for checking a lab's setup).
+
+    ``drop_fraction``: frames never sent, at random (seeded); ``outage_at_s``/``outage_s``:
+    the outlet is closed for that long (file time) and opened again, so the stream
+    stops and comes back; frames in between are lost.
+    """
+
+    drop_fraction: float = 0.0
+    outage_at_s: float | None = None
+    outage_s: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class ReplayResult:
+    frames_sent: int
+    frames_dropped: int
+    duration_s: float
+    outages: int
+
+
+def replay_trial(
+    path: str | os.PathLike[str],
+    name: str,
+    *,
+    speed: float = 1.0,
+    faults: Faults = Faults(),
+    wait_for_consumer_s: float = 10.0,
+    stop: threading.Event | None = None,
+    config: str | os.PathLike[str] | None = None,
+    on_start: Callable[[], None] | None = None,
+) -> ReplayResult:
+    """Stream a C3D/TRC recording's markers in real time (scaled by ``speed``).
+
+    Waits up to ``wait_for_consumer_s`` for an inlet, so that a listener started at
+    the same time sees the first frame; ``stop`` ends the replay early.
+    """
+    from gaitfsr.assess import find_trials
+    from gaitfsr.mocap.c3d import read_trial
+
+    if not (0.0 < speed <= 100.0):
+        raise InputError(f"--speed {speed}: give a factor in (0, 100]")
+    if not (0.0 <= faults.drop_fraction < 1.0):
+        raise InputError(f"--drop {faults.drop_fraction}: give a fraction in [0, 1)")
+    (trial_path,) = find_trials(Path(path))[:1]
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        trial = read_trial(trial_path)
+    pylsl = pylsl_module(config)
+    labels = [k for k, v in trial.markers.items() if np.isfinite(v).any()]
+    xyz_mm = np.stack([trial.markers[k] for k in labels], axis=1) * 1000.0
+    xyz_mm = np.nan_to_num(xyz_mm, nan=0.0).reshape(trial.n_frames, -1)  # 0 = occluded
+    t_file = trial.time_s
+    subject = {
+        k: float(v)
+        for k, v in (
+            ("height_m", trial.subject.height_m),
+            ("mass_kg", trial.subject.mass_kg),
+            ("leg_length_m", trial.subject.leg_length_m),
+        )
+        if v is not None
+    }
+    rng = np.random.default_rng(faults.seed)
+    keep = rng.random(trial.n_frames) >= faults.drop_fraction
+    keep[0] = True
+    if faults.outage_at_s is not None:
+        lo = t_file[0] + faults.outage_at_s
+        out = (t_file >= lo) & (t_file < lo + faults.outage_s)
+    else:
+        out = np.zeros(trial.n_frames, dtype=bool)
+    # a replay's clock is anchored at its first frame (sent only once an inlet is
+    # connected, and never dropped): the live side maps stamps back to the file's clock
+    clock = StreamClock(math.nan, float(t_file[0]), float(speed))
+
+    def make_outlet() -> Any:
+        info = marker_stream_info(pylsl, name, labels, trial.rate_hz, clock=clock, subject=subject)
+        return pylsl.StreamOutlet(info, chunk_size=1, max_buffered=30)
+
+    outlet = make_outlet()
+    if wait_for_consumer_s > 0 and not outlet.wait_for_consumers(wait_for_consumer_s):
+        raise InputError(f"replay: no inlet connected to {name!r} within {wait_for_consumer_s:g} s")
+    if on_start is not None:
+        on_start()
+    stamps = float(pylsl.local_clock()) + 0.01 + (t_file - t_file[0]) / speed
+    sent = dropped = outages = 0
+    k = 0
+    started = time.monotonic()
+    while k < trial.n_frames:
+        if stop is not None and stop.is_set():
+            break
+        if out[k]:
+            outages += 1
+            outlet = None  # the stream stops ...
+            while k < trial.n_frames and out[k]:
+                k += 1
+                dropped += 1
+            if k >= trial.n_frames:
+                break
+            _sleep_until(pylsl, stamps[k] - 0.2)
+            outlet = make_outlet()  # ... and comes back (same name and source id)
+            continue
+        _sleep_until(pylsl, stamps[k])
+        if keep[k]:
+            outlet.push_sample(xyz_mm[k].tolist(), float(stamps[k]))
+            sent += 1
+        else:
+            dropped += 1
+        k += 1
+    time.sleep(0.2)  # let the last frames leave before the outlet closes
+    return ReplayResult(sent, dropped, time.monotonic() - started, outages)
+
+
+def _sleep_until(pylsl: ModuleType, lsl_time: float) -> None:
+    delay = lsl_time - float(pylsl.local_clock())
+    if delay > 0:
+        time.sleep(delay)
+
+
+# --------------------------------------------------------------------------- inlet
+
+
+def resolve_marker_stream(pylsl: ModuleType, name: str, timeout_s: float) -> Any:
+    """The ``StreamInfo`` (with its full description) of the stream named ``name``."""
+    found = pylsl.resolve_byprop("name", name, minimum=1, timeout=timeout_s)
+    if not found:
+        raise InputError(
+            f"no LSL stream named {name!r} found within {timeout_s:g} s; start the motion-"
+            "capture app's LSL output (or `gaitfsr replay TRIAL --lsl NAME`) and check the name"
+        )
+    return found[0]
+
+
+@dataclass
+class InletStats:
+    frames: int = 0
+    silences: int = 0
+    chunks: int = 0
+
+
+def pull_frames(
+    pylsl: ModuleType,
+    info: Any,
+    on_frames: Callable[[FloatArray, FloatArray, float], None],
+    *,
+    stop: threading.Event,
+    on_layout: Callable[[StreamLayout], None] | None = None,
+    idle_timeout_s: float | None = None,
+    silence_s: float = 1.0,
+    on_silence: Callable[[bool], None] | None = None,
+) -> tuple[StreamLayout, InletStats]:
+    """Open an inlet on ``info``, pass its layout to ``on_layout`` (before the first
+    frame is requested), and feed ``on_frames(times_s, frames_m, arrival_s)``
+    until ``stop`` is set or, with ``idle_timeout_s``, the stream has been silent that
+    long after its first frame. A silence longer than ``silence_s`` is reported through
+    ``on_silence(True)`` and its end through ``on_silence(False)``; liblsl reconnects to
+    a stream of the same source that comes back (``recover=True``)."""
+    inlet = pylsl.StreamInlet(info, max_buflen=30, recover=True)
+    full = inlet.info(timeout=10.0)
+    layout = parse_layout(full)
+    if on_layout is not None:
+        on_layout(layout)
+    inlet.open_stream(timeout=10.0)
+    stats = InletStats()
+    last_data = time.monotonic()
+    silent = False
+    try:
+        while not stop.is_set():
+            samples, stamps = inlet.pull_chunk(timeout=0.002, max_samples=512)
+            now = time.monotonic()
+            if stamps:
+                arrival = time.perf_counter()
+                stats.frames += len(stamps)
+                stats.chunks += 1
+                last_data = now
+                if silent:
+                    silent = False
+                    if on_silence is not None:
+                        on_silence(False)
+                if stats.frames == len(stamps):
+                    layout = replace(layout, clock=layout.clock.anchored(float(stamps[0])))
+                on_frames(layout.clock.to_stream(stamps), layout.frames_m(samples), arrival)
+                continue
+            idle = now - last_data
+            if not silent and idle > silence_s and stats.frames:
+                silent = True
+                stats.silences += 1
+                if on_silence is not None:
+                    on_silence(True)
+            if idle_timeout_s is not None and stats.frames and idle > idle_timeout_s:
+                break
+            time.sleep(0.001)
+    finally:
+        inlet.close_stream()
+    return layout, stats
+
+
+class StepsOutlet:
+    """The ``gaitfsr-steps`` LSL stream: one JSON text sample per step."""
+
+    def __init__(self, pylsl: ModuleType, name: str = STEPS_STREAM) -> None:
+        from gaitfsr.assess import STEP_COLUMNS
+
+        info = pylsl.StreamInfo(name, "Markers", 1, 0.0, pylsl.cf_string, f"{name}-{os.getpid()}")
+        fields = info.desc().append_child("fields")
+        for column in STEP_COLUMNS:
+            fields.append_child_value("field", column)
+        info.desc().append_child_value("format", "one JSON object per sample")
+        self._outlet = pylsl.StreamOutlet(info)
+        self._pylsl = pylsl
+
+    def push(self, line: str, stream_time_s: float | None = None) -> None:
+        self._outlet.push_sample([line])
+
+
+def warn(message: str) -> None:
+    print(f"gaitfsr live: {message}", file=sys.stderr, flush=True)
+
+
+def finite_or_none(value: object) -> object:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

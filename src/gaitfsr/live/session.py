@@ -1,0 +1,252 @@
+"""``gaitfsr live``: resolve the stream, build the processor, send each step out.
+
+Each step goes to every sink as soon as :class:`~gaitfsr.live.engine.LiveProcessor`
+returns it: a JSON line on stdout (steps.csv's field names), a sample on the
+``gaitfsr-steps`` LSL outlet, and the page's state. The FSR comes from the source
+``assess`` uses (``--fsr thesis|subject|DIR``, :func:`gaitfsr.assess.limits_resolver`).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gaitfsr.assess import (
+    HEIGHT_RANGE_M,
+    MASS_RANGE_KG,
+    STEP_COLUMNS,
+    FSRChoice,
+    FSRSpec,
+    PlatformRecord,
+    limits_resolver,
+)
+from gaitfsr.errors import InputError, require_in_range
+from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.jsonio import to_json
+from gaitfsr.live.engine import DEFAULT_LIVE, LiveProcessor, LiveSettings, StepOutput
+from gaitfsr.live.lsl import (
+    STEPS_STREAM,
+    StepsOutlet,
+    pull_frames,
+    pylsl_module,
+    resolve_marker_stream,
+    warn,
+)
+from gaitfsr.live.page import LivePage, LiveState
+from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.events import PLATFORM_LABELS
+from gaitfsr.mocap.markersets import load_markerset
+from gaitfsr.mocap.trial import Subject, Trial
+from gaitfsr.model.perturbation import PerturbationKind
+
+
+@dataclass(frozen=True, slots=True)
+class LiveOptions:
+    """``gaitfsr live``'s settings (see ``docs/guide-live.md``)."""
+
+    stream: str
+    height_m: float | None = None
+    mass_kg: float | None = None
+    leg_length_m: float | None = None
+    markers: str | None = None
+    fsr: str = "thesis"
+    strength: str = "young-male"
+    perturbation: PerturbationCondition | None = None
+    http_port: int | None = None
+    http_host: str = "127.0.0.1"
+    steps_outlet: bool = True
+    resolve_timeout_s: float = 30.0
+    idle_timeout_s: float | None = None
+    max_steps: int | None = None
+    lsl_config: str | None = None
+    settings: LiveSettings = DEFAULT_LIVE
+
+
+@dataclass
+class LiveRun:
+    """What a session did: its steps, the summary, whether Ctrl-C ended it."""
+
+    outputs: list[StepOutput] = field(default_factory=list)
+    summary: dict[str, Any] = field(default_factory=dict)
+    interrupted: bool = False
+    page_url: str | None = None
+
+
+def json_line(row: dict[str, Any]) -> str:
+    """One step as a JSON object with steps.csv's field names (NaN as null)."""
+    return to_json({name: row.get(name) for name in STEP_COLUMNS}).replace("\n", " ")
+
+
+def _body(opts: LiveOptions, subject: dict[str, float]) -> tuple[float, float, float | None]:
+    height = opts.height_m if opts.height_m is not None else subject.get("height_m")
+    mass = opts.mass_kg if opts.mass_kg is not None else subject.get("mass_kg")
+    missing = [f for f, v in (("--height M", height), ("--mass KG", mass)) if v is None]
+    if missing:
+        raise InputError(
+            f"the stream {opts.stream!r} carries no subject data; give {' and '.join(missing)}"
+        )
+    assert height is not None and mass is not None
+    h = require_in_range("--height (m)", height, *HEIGHT_RANGE_M, unit="m")
+    m = require_in_range("--mass (kg)", mass, *MASS_RANGE_KG, unit="kg")
+    leg = opts.leg_length_m if opts.leg_length_m is not None else subject.get("leg_length_m")
+    return h, m, leg
+
+
+def _limits(
+    opts: LiveOptions, height: float, mass: float, labels: tuple[str, ...]
+) -> tuple[Callable[[PerturbationCondition], FSRLimits], str]:
+    spec = FSRSpec.parse(opts.fsr)
+    condition = opts.perturbation or PerturbationCondition()
+    if spec.choice is FSRChoice.SUBJECT and opts.perturbation is None:
+        if all(p in labels for p in PLATFORM_LABELS):
+            raise InputError(
+                "--fsr subject solves one FSR before the stream starts: give the platform's "
+                "perturbation with --perturbation KIND --frequency HZ --amplitude A"
+            )
+    # limits_resolver reads only the subject from the trial; live has no trial yet
+    stub = Trial(opts.stream, np.zeros(1), {}, 1.0, subject=Subject(height_m=height, mass_kg=mass))
+    return limits_resolver(spec, stub, PlatformRecord(condition), opts.strength)
+
+
+def _condition_of(row: dict[str, Any]) -> PerturbationCondition:
+    return PerturbationCondition(
+        PerturbationKind(str(row.get("perturbation_kind", "none"))),
+        float(row.get("perturbation_frequency_hz") or 0.0),
+        float(row.get("perturbation_amplitude_m") or 0.0),
+        float(row.get("perturbation_amplitude_rad") or 0.0),
+    )
+
+
+def run_live(
+    opts: LiveOptions,
+    emit: Callable[[str], None] | None = None,
+    stop: threading.Event | None = None,
+    on_ready: Callable[[LiveRun], None] | None = None,
+) -> LiveRun:
+    """Run until ``stop``, ``max_steps``, the idle timeout or Ctrl-C (then
+    ``interrupted``); every step's JSON line goes to ``emit`` (default: stdout)."""
+    out = emit or (lambda line: (sys.stdout.write(line + "\n"), sys.stdout.flush()) and None)
+    stop = stop or threading.Event()
+    run = LiveRun()
+    pylsl = pylsl_module(opts.lsl_config)
+    info = resolve_marker_stream(pylsl, opts.stream, opts.resolve_timeout_s)
+    # the full description (channels, units) comes with the inlet; parse it there
+    state = LiveState(f"gaitfsr live: {opts.stream}")
+    page = None
+    if opts.http_port is not None:
+        page = LivePage(state, opts.http_port, opts.http_host).start()
+        run.page_url = page.url
+        warn(f"page at {page.url}")
+    outlet = StepsOutlet(pylsl, STEPS_STREAM) if opts.steps_outlet else None
+    processor: list[LiveProcessor] = []
+    shown: list[PerturbationCondition] = []
+    markerset = load_markerset(opts.markers) if opts.markers else None
+
+    def start(layout: Any) -> LiveProcessor:
+        for note in layout.notes:
+            warn(note)
+        height, mass, leg = _body(opts, layout.subject)
+        limits_of, source = _limits(opts, height, mass, layout.labels)
+        proc = LiveProcessor(
+            layout.labels,
+            layout.rate_hz,
+            height,
+            mass,
+            limits_of,
+            settings=opts.settings,
+            perturbation=opts.perturbation,
+            markers=markerset,
+            leg_length_m=leg,
+            name=opts.stream,
+        )
+        condition = opts.perturbation or PerturbationCondition()
+        state.set_fsr(limits_of(condition), condition.to_dict())
+        shown.append(condition)
+        state.set_status(state=f"streaming {layout.source}", fsr=source)
+        warn(f"reading {layout.source}; FSR: {source}")
+        return proc
+
+    def on_frames(times: Any, frames: Any, arrival: float) -> None:
+        if not processor:
+            raise RuntimeError("frames before the layout")  # pragma: no cover
+        for step in processor[0].push(times, frames, arrival):
+            run.outputs.append(step)
+            line = json_line(step.row)
+            out(line)
+            if outlet is not None:
+                outlet.push(line)
+            condition = _condition_of(step.row)
+            if condition != shown[-1]:
+                state.set_fsr(processor[0].limits_of(condition), condition.to_dict())
+                shown.append(condition)
+            state.add_step({name: step.row.get(name) for name in STEP_COLUMNS})
+            if opts.max_steps is not None and len(run.outputs) >= opts.max_steps:
+                stop.set()
+
+    def on_silence(silent: bool) -> None:
+        if silent:
+            warn("the stream went silent; waiting for it to come back (Ctrl-C ends)")
+            state.set_status(state="stream silent: waiting")
+        else:
+            warn("the stream is back")
+            state.set_status(state="streaming")
+
+    def on_layout(layout: Any) -> None:
+        processor.append(start(layout))
+        if on_ready is not None:
+            on_ready(run)
+
+    stats = None
+    try:
+        _, stats = pull_frames(
+            pylsl,
+            info,
+            on_frames,
+            on_layout=on_layout,
+            stop=stop,
+            idle_timeout_s=opts.idle_timeout_s,
+            on_silence=on_silence,
+        )
+    except KeyboardInterrupt:
+        run.interrupted = True
+    finally:
+        if page is not None:
+            page.close()
+    summary = processor[0].summary() if processor else {}
+    summary["stream"] = opts.stream
+    summary["silences"] = stats.silences if stats is not None else None
+    summary["interrupted"] = run.interrupted
+    summary["pid"] = os.getpid()
+    run.summary = summary
+    return run
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    """A few lines for stderr at the end of a session."""
+    lines = [
+        f"gaitfsr live: {summary.get('n_steps', 0)} steps "
+        f"({summary.get('n_valid_steps', 0)} valid) from {summary.get('stream')}"
+    ]
+    for key, label in (
+        ("M_L_mean", "mean M_L"),
+        ("M_U_mean", "mean M_U"),
+        ("toe_off_inside_pct", "toe-offs inside the FSR (%)"),
+        ("b_min_mean_m", "mean b_min (m)"),
+        ("latency_median_s", "latency median (s)"),
+        ("latency_p95_s", "latency p95 (s)"),
+        ("dropped_frames", "frames not received"),
+    ):
+        value = summary.get(key)
+        if value is not None:
+            lines.append(
+                f"  {label}: {value:.3g}" if isinstance(value, float) else f"  {label}: {value}"
+            )
+    for item in summary.get("invalid_steps", [])[:20]:
+        lines.append(f"  step {item['step']} invalid: {item['reason']}")
+    return "\n".join(lines)
