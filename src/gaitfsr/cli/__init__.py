@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "gaitfsr.cli.assess_cmd",
     "gaitfsr.cli.mocap_cmd",
     "gaitfsr.cli.events_cmd",
+    "gaitfsr.cli.live_cmd",
 )
 
 

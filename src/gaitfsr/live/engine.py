@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -48,8 +48,9 @@ from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import compute_trial_measures
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, KinematicDetector
-from gaitfsr.mocap.markersets import MarkerSet
+from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.platform import trial_platform_motion, windowed_conditions
+from gaitfsr.mocap.rigid import cluster_frames
 from gaitfsr.mocap.steps import (
     DEFAULT_STEP_OPTIONS,
     LEG_LENGTH_PER_HEIGHT,
@@ -220,6 +221,89 @@ class FrameBuffer:
         return float(arr[ok[0]]) if ok.size else None
 
 
+#: Frames with a calibration marker kept for the virtual landmarks (Eq. 2.8).
+CALIBRATION_FRAMES = 400
+
+
+class Calibration:
+    """The virtual toe and heel points of plate clusters (Eq. 2.8), calibrated live.
+
+    Offline, a calibration marker (``LTOEV`` ...) seen in a few frames is placed in its
+    plate's frame and rebuilt at every frame. Live, those frames have long left the
+    window when a step is computed; so the frames that show a calibration marker are
+    kept (up to :data:`CALIBRATION_FRAMES`), the marker's local point is their median as
+    offline, and a window without the marker gets it rebuilt from the plate's pose.
+    """
+
+    def __init__(self, labels: Sequence[str], markers: MarkerSet | None) -> None:
+        names = {"LHEEV", "RHEEV"}
+        for mset in (THESIS_PLATES, markers):
+            if mset is None:
+                continue
+            for side in ("left", "right"):
+                foot = mset.foot(side)
+                names.update(foot.toe_calibration_marker + foot.heel_calibration_marker)
+        self.columns = [j for j, name in enumerate(labels) if name in names]
+        self._frames: list[FloatArray] = []
+        self._times: list[float] = []
+        self._points: dict[str, tuple[FloatArray, FloatArray, tuple[str, ...]]] | None = None
+
+    def offer(self, time_s: float, xyz: FloatArray) -> None:
+        if not self.columns or len(self._frames) >= CALIBRATION_FRAMES:
+            return
+        if np.isfinite(xyz[self.columns]).all(axis=1).any():
+            self._frames.append(np.array(xyz, copy=True))
+            self._times.append(time_s)
+            self._points = None
+
+    def points(
+        self, build: Callable[[FloatArray, FloatArray], Trial]
+    ) -> dict[str, tuple[FloatArray, FloatArray, tuple[str, ...]]]:
+        """Calibration marker -> (cluster reference shape, local point, cluster labels)."""
+        if self._points is not None or not self._frames:
+            return self._points or {}
+        trial = build(np.asarray(self._times), np.stack(self._frames))
+        out = {}
+        for side in ("left", "right"):
+            foot = THESIS_PLATES.foot(side)
+            if not all(n in trial.markers for n in foot.cluster):
+                continue
+            cluster = np.stack([trial.markers[n] for n in foot.cluster], axis=1)
+            for name in foot.toe_calibration_marker + foot.heel_calibration_marker:
+                track = trial.markers.get(name)
+                if track is None:
+                    continue
+                try:
+                    frames = cluster_frames(cluster, name=f"{side} foot plate")
+                except InputError:
+                    continue
+                ok = frames.valid & np.isfinite(track).all(axis=1)
+                if ok.any():
+                    local = np.median(frames.to_local(np.where(ok[:, None], track, 0.0))[ok], 0)
+                    out[name] = (frames.reference_local_m, local, foot.cluster)
+        self._points = out
+        return out
+
+    def complete(self, trial: Trial, points: dict[str, Any]) -> Trial:
+        """``trial`` with each calibration marker it never sees rebuilt from its plate."""
+        markers = dict(trial.markers)
+        changed = False
+        for name, (reference, local, cluster_names) in points.items():
+            track = markers.get(name)
+            if track is not None and np.isfinite(track).all(axis=1).any():
+                continue  # seen in this window: the offline median applies as it is
+            if not all(n in markers for n in cluster_names):
+                continue
+            cluster = np.stack([markers[n] for n in cluster_names], axis=1)
+            try:
+                frames = cluster_frames(cluster, reference_local_m=reference, name=name)
+            except InputError:
+                continue
+            markers[name] = frames.to_lab(local)
+            changed = True
+        return replace(trial, markers=markers) if changed else trial
+
+
 def _longest_run(mask: npt.NDArray[np.bool_]) -> int:
     if not mask.any():
         return 0
@@ -234,7 +318,7 @@ class _Counters:
     steps: int = 0
     processing_s: float = 0.0
     searches: int = 0
-    notes: list[str] = field(default_factory=list)
+    short_windows: int = 0
 
 
 class LiveProcessor:
@@ -279,6 +363,7 @@ class LiveProcessor:
         self.clock = clock
         capacity = max(8, round(settings.buffer_s * self.rate_hz))
         self.buffer = FrameBuffer(len(self.labels), self.rate_hz, capacity)
+        self.calibration = Calibration(self.labels, markers)
         self.toe_offs: list[Event] = []
         self.strikes: list[Event] = []
         self._open: Event | None = None  # the toe-off that starts the step in progress
@@ -305,6 +390,7 @@ class LiveProcessor:
             status = self.buffer.append(float(t[k]), data[k], arrival)
             if status == "duplicate":
                 continue
+            self.calibration.offer(float(t[k]), data[k])
             self.counters.frames += 1
             if self._first_s is None:
                 self._first_s = float(t[k])
@@ -317,13 +403,15 @@ class LiveProcessor:
 
     # ------------------------------------------------------------------ windows
 
-    def _trial(self, rows: slice) -> Trial:
-        xyz = self.buffer.xyz(rows)
+    def _build(self, time_s: FloatArray, xyz: FloatArray) -> Trial:
         markers = {name: xyz[:, j, :] for j, name in enumerate(self.labels)}
-        trial = Trial(
-            self.name, self.buffer.times(rows), markers, self.rate_hz, subject=self.subject
-        )
+        trial = Trial(self.name, time_s, markers, self.rate_hz, subject=self.subject)
         return relabel(trial, self.markers) if self.markers is not None else trial
+
+    def _trial(self, rows: slice) -> Trial:
+        trial = self._build(self.buffer.times(rows), self.buffer.xyz(rows))
+        points = self.calibration.points(self._build)
+        return self.calibration.complete(trial, points) if points else trial
 
     def _gap_end_before(self, rows: slice, time_s: float) -> float:
         """End time of the last long run of dropped frames before ``time_s`` (or -inf)."""
@@ -434,7 +522,11 @@ class LiveProcessor:
             return PerturbationCondition(), "no platform markers: unperturbed"
         end = float(trial.time_s[-1])
         (cond,) = windowed_conditions(motion, [end], self.settings.window_periods)
-        return cond, "platform markers, the last 3 periods"
+        if cond.frequency_hz > 0:
+            span = self.settings.window_periods / cond.frequency_hz
+            if end - float(trial.time_s[0]) < span:
+                self.counters.short_windows += 1  # the stream is younger than 3 periods
+        return cond, f"platform markers, the last {self.settings.window_periods:g} periods"
 
     def _step(self, a: Event, b: Event, started: float) -> StepOutput:
         s = self.settings
@@ -558,6 +650,7 @@ class LiveProcessor:
             "latency_p95_s": float(np.percentile(lat, 95)) if lat else None,
             "processing_per_frame_s": self.counters.processing_s / max(1, self.counters.frames),
             "leg_length": self.leg_source,
+            "steps_with_short_perturbation_window": self.counters.short_windows,
         }
 
 

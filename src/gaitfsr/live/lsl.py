@@ -329,6 +329,7 @@ def replay_trial(
     speed: float = 1.0,
     faults: Faults = Faults(),
     wait_for_consumer_s: float = 10.0,
+    reconnect_wait_s: float = 5.0,
     stop: threading.Event | None = None,
     config: str | os.PathLike[str] | None = None,
     on_start: Callable[[], None] | None = None,
@@ -336,7 +337,8 @@ def replay_trial(
     """Stream a C3D/TRC recording's markers in real time (scaled by ``speed``).
 
     Waits up to ``wait_for_consumer_s`` for an inlet, so that a listener started at
-    the same time sees the first frame; ``stop`` ends the replay early.
+    the same time sees the first frame, and up to ``reconnect_wait_s`` for it to
+    reconnect after an outage; ``stop`` ends the replay early.
     """
     from gaitfsr.assess import find_trials
     from gaitfsr.mocap.c3d import read_trial
@@ -401,8 +403,11 @@ def replay_trial(
                 dropped += 1
             if k >= trial.n_frames:
                 break
-            _sleep_until(pylsl, stamps[k] - 0.2)
-            outlet = make_outlet()  # ... and comes back (same name and source id)
+            _sleep_until(pylsl, stamps[k])
+            outlet = make_outlet()  # ... and comes back (same name and source id);
+            # liblsl's inlets reconnect within about a second: frames due meanwhile are
+            # sent once one is back (a burst), so the outage is the one asked for
+            outlet.wait_for_consumers(reconnect_wait_s)
             continue
         _sleep_until(pylsl, stamps[k])
         if keep[k]:

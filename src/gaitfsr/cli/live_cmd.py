@@ -1,0 +1,244 @@
+"""``gaitfsr live`` and ``gaitfsr replay``: argument parsing over :mod:`gaitfsr.live`.
+
+``live`` prints one JSON line per step on stdout and its messages on stderr; Ctrl-C
+ends it with exit code 130 and a summary of the steps seen.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import threading
+from typing import Any
+
+from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.errors import EXIT_OK, InputError
+
+EXIT_INTERRUPTED = 130
+
+LIVE_EXAMPLE = """examples:
+  gaitfsr live --lsl "Qualisys MoCap" --height 1.75 --mass 70 --http 8765
+  gaitfsr live --lsl walk --markers lab.toml --fsr thesis --height 1.6 --mass 55
+  gaitfsr live --lsl walk --perturbation vertical --frequency 1 --amplitude 0.01 ...
+
+Each step (toe-off to next toe-off) prints one JSON line with steps.csv's fields as soon
+as the next toe-off is confirmed; the same goes to the LSL stream gaitfsr-steps and, with
+--http, to a page on 127.0.0.1. docs/guide-live.md explains every number.
+"""
+REPLAY_EXAMPLE = """examples:
+  gaitfsr replay treadmill_events.c3d --lsl walk              (real time)
+  gaitfsr replay treadmill_events.c3d --lsl walk --speed 4
+  gaitfsr replay walk.c3d --lsl walk --drop 0.05 --outage-at 5 --outage 2   (faults)
+"""
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"port {value} is outside 0-65535")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    live = sub.add_parser(
+        "live",
+        help="per-step stability from a live LSL marker stream (JSON lines, LSL, a page)",
+        description=(
+            "Consume a Lab Streaming Layer marker stream (3 channels per marker, labels and "
+            "units from its metadata) and write one result per step as soon as it ends: "
+            "the toe-off state and whether it is inside the FSR, M_L, M_U, b_min, validity."
+        ),
+        epilog=LIVE_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    live.add_argument("--lsl", required=True, metavar="NAME", help="the LSL stream's name")
+    live.add_argument("--height", type=float, default=None, help="body height, m")
+    live.add_argument("--mass", type=float, default=None, help="body mass, kg")
+    live.add_argument(
+        "--leg-length", type=float, default=None, help="leg length, m (default 0.530 x height)"
+    )
+    live.add_argument(
+        "--markers",
+        default=None,
+        metavar="PRESET|FILE",
+        help="marker set preset or TOML mapping, as for assess (default: detected)",
+    )
+    live.add_argument(
+        "--fsr",
+        default="thesis",
+        metavar="thesis|subject|DIR",
+        help="FSR limits, as for assess (default thesis: Table 2)",
+    )
+    live.add_argument("--strength", default="young-male", help="with --fsr subject")
+    live.add_argument(
+        "--perturbation",
+        choices=("none", "vertical", "rotation"),
+        default=None,
+        help="the platform's perturbation (default: estimated from PLT1-PLT4 markers over "
+        "the last 3 periods, else none)",
+    )
+    live.add_argument("--frequency", type=_positive, default=None, help="perturbation Hz")
+    live.add_argument(
+        "--amplitude",
+        type=_positive,
+        default=None,
+        help="perturbation amplitude: m (vertical) or rad (rotation)",
+    )
+    live.add_argument(
+        "--http", type=_port, default=None, metavar="PORT", help="serve the live page on PORT"
+    )
+    live.add_argument(
+        "--http-host",
+        default="127.0.0.1",
+        metavar="HOST",
+        help="address the page listens on (default 127.0.0.1: this machine only)",
+    )
+    live.add_argument(
+        "--lsl-config",
+        default=None,
+        metavar="FILE",
+        help="a lab's lsl_api.cfg (default: LSL on this machine only)",
+    )
+    live.add_argument(
+        "--wait", type=_positive, default=30.0, metavar="S", help="wait S s for the stream"
+    )
+    live.add_argument(
+        "--idle-timeout",
+        type=_positive,
+        default=None,
+        metavar="S",
+        help="end when the stream has been silent S s (default: wait for it; Ctrl-C ends)",
+    )
+    live.add_argument("--max-steps", type=int, default=None, metavar="N", help="end after N steps")
+    live.add_argument("--no-outlet", action="store_true", help="no gaitfsr-steps LSL stream")
+    add_json_flag(live)
+    live.set_defaults(func=run_live_cmd)
+
+    replay = sub.add_parser(
+        "replay",
+        help="stream a C3D/TRC recording's markers over LSL in real time",
+        description=(
+            "Stream a recording's markers as an LSL MoCap stream with the vendors' metadata "
+            "layout (labels, units in mm), in real time or faster: for tests, demos and "
+            "checking a lab's setup. Optional faults: dropped frames, an outage."
+        ),
+        epilog=REPLAY_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    replay.add_argument("trial", help="a C3D or TRC file")
+    replay.add_argument("--lsl", required=True, metavar="NAME", help="the stream's name")
+    replay.add_argument("--speed", type=_positive, default=1.0, help="time factor (default 1)")
+    replay.add_argument(
+        "--drop", type=float, default=0.0, metavar="FRACTION", help="frames dropped at random"
+    )
+    replay.add_argument(
+        "--outage-at", type=float, default=None, metavar="S", help="outage start (file s)"
+    )
+    replay.add_argument(
+        "--outage", type=float, default=2.0, metavar="S", help="outage length (default 2 s)"
+    )
+    replay.add_argument("--seed", type=int, default=0, help="random seed of --drop")
+    replay.add_argument(
+        "--wait", type=_positive, default=30.0, metavar="S", help="wait S s for a listener"
+    )
+    replay.add_argument("--lsl-config", default=None, metavar="FILE", help="as for live")
+    add_json_flag(replay)
+    replay.set_defaults(func=run_replay_cmd)
+
+
+def _perturbation(args: argparse.Namespace) -> Any:
+    from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.model.perturbation import PerturbationKind
+
+    if args.perturbation is None:
+        if args.frequency is not None or args.amplitude is not None:
+            raise InputError("--frequency/--amplitude need --perturbation vertical|rotation")
+        return None
+    if args.perturbation == "none":
+        return PerturbationCondition()
+    if args.frequency is None or args.amplitude is None:
+        raise InputError(f"--perturbation {args.perturbation} needs --frequency and --amplitude")
+    kind = PerturbationKind(args.perturbation)
+    if kind is PerturbationKind.VERTICAL:
+        return PerturbationCondition(kind, args.frequency, amplitude_m=args.amplitude)
+    return PerturbationCondition(kind, args.frequency, amplitude_rad=args.amplitude)
+
+
+def run_live_cmd(args: argparse.Namespace) -> int:
+    from gaitfsr.live.session import LiveOptions, run_live, summary_text
+
+    if args.max_steps is not None and args.max_steps < 1:
+        raise InputError("--max-steps must be >= 1")
+    opts = LiveOptions(
+        stream=args.lsl,
+        height_m=args.height,
+        mass_kg=args.mass,
+        leg_length_m=args.leg_length,
+        markers=args.markers,
+        fsr=args.fsr,
+        strength=args.strength,
+        perturbation=_perturbation(args),
+        http_port=args.http,
+        http_host=args.http_host,
+        steps_outlet=not args.no_outlet,
+        resolve_timeout_s=args.wait,
+        idle_timeout_s=args.idle_timeout,
+        max_steps=args.max_steps,
+        lsl_config=args.lsl_config,
+    )
+    run = run_live(opts)
+    if args.json:
+        emit_json({"summary": run.summary})
+    print(summary_text(run.summary), file=sys.stderr)
+    return EXIT_INTERRUPTED if run.interrupted else EXIT_OK
+
+
+def run_replay_cmd(args: argparse.Namespace) -> int:
+    from gaitfsr.live.lsl import Faults, replay_trial
+
+    faults = Faults(
+        drop_fraction=args.drop, outage_at_s=args.outage_at, outage_s=args.outage, seed=args.seed
+    )
+    stop = threading.Event()
+    try:
+        result = replay_trial(
+            args.trial,
+            args.lsl,
+            speed=args.speed,
+            faults=faults,
+            wait_for_consumer_s=args.wait,
+            stop=stop,
+            config=args.lsl_config,
+        )
+    except KeyboardInterrupt:
+        print("gaitfsr replay: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    data = {
+        "frames_sent": result.frames_sent,
+        "frames_dropped": result.frames_dropped,
+        "duration_s": result.duration_s,
+        "outages": result.outages,
+    }
+    if args.json:
+        emit_json(data)
+    else:
+        print(
+            f"gaitfsr replay: {result.frames_sent} frames sent, {result.frames_dropped} "
+            f"dropped, {result.outages} outage(s), {result.duration_s:.1f} s",
+            file=sys.stderr,
+        )
+    return EXIT_OK
