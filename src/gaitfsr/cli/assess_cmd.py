@@ -48,6 +48,7 @@ manifest.csv (relative trial paths are read from the manifest's folder):
 DEMO_EXAMPLE = """examples:
   gaitfsr demo --out demo-out
   gaitfsr demo --quick --json
+  gaitfsr demo --live              (a short replay followed live, with its page)
 """
 
 
@@ -203,6 +204,15 @@ def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
     demo.add_argument(
         "--quick", action="store_true", help="fewer, shorter trials and a coarse FSR (tests)"
     )
+    demo.add_argument(
+        "--live",
+        action="store_true",
+        help="instead: replay a short synthetic trial over LSL and follow it with "
+        "`gaitfsr live` and its page (docs/guide-live.md)",
+    )
+    demo.add_argument(
+        "--http", type=int, default=0, metavar="PORT", help="with --live: the page's port"
+    )
     add_json_flag(demo)
     demo.set_defaults(func=run_demo)
 
@@ -299,6 +309,10 @@ def run_cohort(args: argparse.Namespace) -> int:
 
 
 def run_demo(args: argparse.Namespace) -> int:
+    if args.live:
+        from gaitfsr.cli.live_cmd import run_live_demo_cmd
+
+        return run_live_demo_cmd(args)
     from gaitfsr.demo import run_demo as run
 
     with progress_bar(enabled=not args.json) as progress:

@@ -14,6 +14,7 @@ from typing import Any
 
 from gaitfsr.cli.common import add_json_flag, emit_json
 from gaitfsr.errors import EXIT_OK, InputError
+from gaitfsr.jsonio import to_json
 
 EXIT_INTERRUPTED = 130
 
@@ -201,8 +202,8 @@ def run_live_cmd(args: argparse.Namespace) -> int:
         lsl_config=args.lsl_config,
     )
     run = run_live(opts)
-    if args.json:
-        emit_json({"summary": run.summary})
+    if args.json:  # one more line of the JSON-lines output
+        print(to_json({"summary": run.summary}, indent=None), flush=True)
     print(summary_text(run.summary), file=sys.stderr)
     return EXIT_INTERRUPTED if run.interrupted else EXIT_OK
 
@@ -242,3 +243,17 @@ def run_replay_cmd(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return EXIT_OK
+
+
+def run_live_demo_cmd(args: argparse.Namespace) -> int:
+    """``gaitfsr demo --live``: a synthetic replay followed live (``live/demo.py``)."""
+    from pathlib import Path
+
+    from gaitfsr.live.demo import run_live_demo
+    from gaitfsr.live.session import summary_text
+
+    run = run_live_demo(Path(args.out), quick=args.quick, http_port=args.http)
+    if args.json:
+        emit_json({"summary": run.summary, "page": run.page_url})
+    print(summary_text(run.summary), file=sys.stderr)
+    return EXIT_INTERRUPTED if run.interrupted else EXIT_OK

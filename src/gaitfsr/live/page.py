@@ -127,6 +127,7 @@ class LivePage:
 PAGE = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>gaitfsr live</title>
+<link rel="icon" href="data:,">
 <style>
 body { font-family: system-ui, sans-serif; margin: 0; background: #111; color: #eee; }
 header { padding: 8px 16px; background: #222; display: flex; gap: 24px; align-items: baseline; }
@@ -136,7 +137,8 @@ main { display: grid; grid-template-columns: 1fr 1fr; gap: 12px; padding: 12px; 
 section { background: #1b1b1b; border-radius: 6px; padding: 8px; }
 h2 { font-size: 14px; margin: 0 0 6px 0; color: #bbb; font-weight: normal; }
 canvas { width: 100%; height: 320px; background: #fff; border-radius: 4px; }
-#latest { grid-column: 1 / span 2; display: flex; gap: 48px; align-items: center; }
+#latest { grid-column: 1 / span 2; display: flex; flex-wrap: wrap; gap: 40px;
+          align-items: center; }
 .big { font-size: 72px; font-weight: bold; font-variant-numeric: tabular-nums; }
 .label { font-size: 20px; color: #aaa; }
 .ok { color: #6c6; } .bad { color: #f66; } .warn { color: #fc6; }
@@ -165,8 +167,8 @@ let steps = [];
 let meta = null;
 const fmt = (v, d) => (v === null || v === undefined) ? "-" : Number(v).toFixed(d);
 
-function axes(ctx, w, h, xr, yr, xl, yl) {
-  const pad = 40;
+function axes(ctx, w, h, xr, yr, xl, yl, xticks) {
+  const pad = 48;
   const X = x => pad + (x - xr[0]) / (xr[1] - xr[0]) * (w - 2 * pad);
   const Y = y => h - pad - (y - yr[0]) / (yr[1] - yr[0]) * (h - 2 * pad);
   ctx.clearRect(0, 0, w, h);
@@ -174,19 +176,22 @@ function axes(ctx, w, h, xr, yr, xl, yl) {
   ctx.strokeRect(pad, pad, w - 2 * pad, h - 2 * pad);
   ctx.font = "12px sans-serif";
   ctx.fillText(xl, w / 2 - 20, h - 8);
-  ctx.save(); ctx.translate(12, h / 2); ctx.rotate(-Math.PI / 2); ctx.fillText(yl, -20, 0);
+  ctx.save(); ctx.translate(12, h / 2); ctx.rotate(-Math.PI / 2); ctx.fillText(yl, -30, 0);
   ctx.restore();
+  for (const xv of xticks) ctx.fillText(String(xv), X(xv) - 8, h - pad + 14);
   for (let k = 0; k <= 4; k++) {
-    const xv = xr[0] + k * (xr[1] - xr[0]) / 4, yv = yr[0] + k * (yr[1] - yr[0]) / 4;
-    ctx.fillText(xv.toFixed(1), X(xv) - 10, h - pad + 14);
-    ctx.fillText(yv.toFixed(2), 2, Y(yv) + 4);
+    const yv = yr[0] + k * (yr[1] - yr[0]) / 4;
+    ctx.fillText(yv.toFixed(2), 16, Y(yv) + 4);
   }
+  ctx.save();  // everything drawn next stays inside the plot area
+  ctx.beginPath(); ctx.rect(pad, pad, w - 2 * pad, h - 2 * pad); ctx.clip();
   return [X, Y];
 }
 
 function drawFsr() {
   const c = document.getElementById("fsr"), ctx = c.getContext("2d");
-  const [X, Y] = axes(ctx, c.width, c.height, [-2.0, 0.5], [-0.2, 0.8], "x_nd", "v_nd");
+  const [X, Y] = axes(ctx, c.width, c.height, [-2.0, 0.5], [-0.2, 0.8], "x_nd", "v_nd",
+                      [-2, -1.5, -1, -0.5, 0, 0.5]);
   if (meta && meta.fsr) {
     const f = meta.fsr;
     ctx.fillStyle = "rgba(60,140,220,0.15)";
@@ -209,6 +214,7 @@ function drawFsr() {
       ctx.arc(X(s.toe_off_x_nd), Y(s.toe_off_v_nd), 9, 0, 2 * Math.PI); ctx.stroke();
     }
   });
+  ctx.restore();
 }
 
 function drawMargins() {
@@ -217,10 +223,12 @@ function drawMargins() {
   const vals = shown.flatMap(s => [s.M_L, s.M_U]).filter(v => v !== null);
   const lo = Math.min(-0.1, ...vals), hi = Math.max(0.3, ...vals);
   const first = shown.length ? shown[0].step : 0;
-  const [X, Y] = axes(ctx, c.width, c.height, [first, first + Math.max(10, shown.length)],
-                      [lo, hi], "step", "distance (nd)");
+  const span = Math.max(10, shown.length);
+  const ticks = [0, 1, 2, 3, 4, 5].map(k => first + Math.round(k * span / 5));
+  const [X, Y] = axes(ctx, c.width, c.height, [first, first + span],
+                      [lo, hi], "step", "distance (nd)", ticks);
   ctx.strokeStyle = "#444"; ctx.setLineDash([4, 4]); ctx.beginPath();
-  ctx.moveTo(X(first), Y(0)); ctx.lineTo(X(first + Math.max(10, shown.length)), Y(0));
+  ctx.moveTo(X(first), Y(0)); ctx.lineTo(X(first + span), Y(0));
   ctx.stroke(); ctx.setLineDash([]);
   for (const [key, col] of [["M_L", "#1f77b4"], ["M_U", "#ff7f0e"]]) {
     ctx.strokeStyle = col; ctx.fillStyle = col; ctx.lineWidth = 2; ctx.beginPath();
@@ -236,6 +244,7 @@ function drawMargins() {
       ctx.beginPath(); ctx.arc(X(s.step), Y(s[key]), 3, 0, 2 * Math.PI); ctx.fill();
     });
   }
+  ctx.restore();
 }
 
 function showLatest() {

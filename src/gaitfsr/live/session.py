@@ -80,7 +80,7 @@ class LiveRun:
 
 def json_line(row: dict[str, Any]) -> str:
     """One step as a JSON object with steps.csv's field names (NaN as null)."""
-    return to_json({name: row.get(name) for name in STEP_COLUMNS}).replace("\n", " ")
+    return to_json({name: row.get(name) for name in STEP_COLUMNS}, indent=None)
 
 
 def _body(opts: LiveOptions, subject: dict[str, float]) -> tuple[float, float, float | None]:

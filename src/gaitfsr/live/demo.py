@@ -1,0 +1,58 @@
+"""``gaitfsr demo --live``: a short replay of a synthetic perturbed trial with the page.
+
+A synthetic participant (``mocap/synthetic.py``: the thesis's plates, a 1 Hz, 1 cm
+vertical platform) is written as C3D, replayed over LSL on this machine, and assessed
+live; the page shows the steps as they arrive. Nothing leaves 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import threading
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+
+from gaitfsr.live.lsl import replay_trial, warn
+from gaitfsr.live.session import LiveOptions, LiveRun, run_live
+
+
+def run_live_demo(
+    out_dir: Path,
+    *,
+    quick: bool = False,
+    http_port: int = 0,
+    emit: Callable[[str], None] | None = None,
+) -> LiveRun:
+    """Write the synthetic trial into ``out_dir``, replay it and run live on it."""
+    from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize_c3d
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    duration, speed = (8.0, 2.0) if quick else (20.0, 1.0)
+    trial = out_dir / "live-demo.c3d"
+    synthesize_c3d(trial, SyntheticSpec(duration_s=duration, perturbation=low_perturbation(True)))
+    name = f"gaitfsr-demo-{uuid.uuid4().hex[:6]}"
+    stop = threading.Event()
+    failure: list[BaseException] = []
+
+    def replay() -> None:
+        try:
+            replay_trial(trial, name, speed=speed, wait_for_consumer_s=20.0, stop=stop)
+        except BaseException as exc:  # reported after the session
+            failure.append(exc)
+
+    thread = threading.Thread(target=replay, daemon=True)
+    thread.start()
+    warn(f"replaying {trial.name} ({duration:g} s at {speed:g}x) as LSL stream {name!r}")
+    try:
+        run = run_live(
+            LiveOptions(
+                stream=name, http_port=http_port, idle_timeout_s=3.0, resolve_timeout_s=20.0
+            ),
+            emit=emit,
+        )
+    finally:
+        stop.set()
+        thread.join(timeout=30)
+    if failure:
+        raise failure[0]
+    return run

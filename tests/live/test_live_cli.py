@@ -1,0 +1,75 @@
+"""``gaitfsr live`` and ``gaitfsr replay`` as a user runs them: two processes over loopback,
+JSON lines on stdout, Ctrl-C (SIGINT) ending live with exit 130 and a summary."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from live_helpers import stream_name
+
+from gaitfsr.assess import STEP_COLUMNS
+from gaitfsr.cli import main
+
+GAITFSR = [sys.executable, "-c", "import sys; from gaitfsr.cli import main; sys.exit(main())"]
+
+
+def test_live_without_a_stream_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["live", "--lsl", stream_name("nobody"), "--wait", "0.5", "--no-outlet"])
+    assert code == 2
+    assert "no LSL stream named" in capsys.readouterr().err
+
+
+def test_live_refuses_half_a_perturbation(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["live", "--lsl", "x", "--perturbation", "vertical", "--frequency", "1"])
+    assert code == 2
+    assert "--amplitude" in capsys.readouterr().err
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_ctrl_c_ends_live_with_130_and_a_summary(shared_data: Path) -> None:
+    trial = shared_data / "treadmill" / "treadmill_events.c3d"
+    name = stream_name()
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    replay = subprocess.Popen(
+        [*GAITFSR, "replay", str(trial), "--lsl", name, "--speed", "2", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    live = subprocess.Popen(
+        [*GAITFSR, "live", "--lsl", name, "--wait", "20", "--no-outlet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    lines: list[str] = []
+    try:
+        assert live.stdout is not None
+        deadline = time.monotonic() + 60
+        while len(lines) < 3 and time.monotonic() < deadline:
+            line = live.stdout.readline()
+            if not line:
+                break
+            lines.append(line)
+        assert len(lines) >= 3, live.stderr.read() if live.stderr else ""
+        live.send_signal(signal.SIGINT)
+        rest, err = live.communicate(timeout=30)
+    finally:
+        for proc in (live, replay):
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+    assert live.returncode == 130, err
+    rows = [json.loads(x) for x in lines + rest.splitlines() if x.strip()]
+    assert all(list(r) == list(STEP_COLUMNS) for r in rows)
+    assert rows[0]["step"] == 0 and rows[0]["valid"] is True
+    assert f"steps ({len([r for r in rows if r['valid']])} valid)" in err
