@@ -80,7 +80,7 @@ class LiveSettings:
 
     detection_delay_s: float = 0.06
     detect_window_s: float = 2.5
-    min_window_s: float = 1.0
+    min_window_s: float = 0.6
     step_margin_s: float = 0.5
     hop_s: float = 0.04
     buffer_s: float = 12.0
@@ -112,6 +112,8 @@ class StepOutput:
     latency_s: float | None
     compute_s: float
     dropped_frames: int
+    #: stream time from the closing toe-off to the newest frame when it was confirmed
+    confirmed_after_s: float = math.nan
 
 
 class FrameBuffer:
@@ -595,11 +597,17 @@ class LiveProcessor:
         self.counters.steps += 1
         arrival = self.buffer.arrival_at(b.time_s) if b is not None else None
         done = self.clock()
+        newest = self.buffer.last_index
         out = StepOutput(
             row=row,
             latency_s=None if arrival is None else done - arrival,
             compute_s=done - started,
             dropped_frames=n_dropped,
+            confirmed_after_s=(
+                float(self.buffer.time_of(newest)) - b.time_s
+                if b is not None and newest is not None
+                else math.nan
+            ),
         )
         self.outputs.append(out)
         return out
