@@ -52,9 +52,7 @@ def _latencies(trial: Path) -> tuple[list[float], list[float]]:
     )
     try:
         run = run_live(
-            LiveOptions(
-                stream=name, resolve_timeout_s=30, idle_timeout_s=2.0, steps_outlet=False
-            ),
+            LiveOptions(stream=name, resolve_timeout_s=30, idle_timeout_s=2.0, steps_outlet=False),
             emit=lambda _line: None,
         )
     finally:
