@@ -9,9 +9,9 @@ lists the markers. A stream that gives only channel labels (``LHEE_X``, ``LHEE.x
 A channel at exactly 0 in all three coordinates is an occluded marker (Vicon's way).
 
 ``gaitfsr replay`` adds a ``desc/gaitfsr`` element: the file's own clock (a replay's
-time stamps are ``lsl_origin_s + (t_file - file_origin_s) / speed``, so the live side
-recovers the file's times) and the file's subject data. Other streams are on their own
-LSL clock.
+time stamps are ``first_stamp + (t_file - file_origin_s) / speed``, its first frame sent
+only once an inlet is connected and never dropped, so the live side recovers the file's
+times) and the file's subject data. Other streams are on their own LSL clock.
 
 Network: liblsl is configured for this machine only (``LOOPBACK_CONFIG``: resolve scope
 ``machine``, IPv4 127.0.0.1, no IPv6) unless the caller passes a lab's ``lsl_api.cfg``
@@ -516,17 +516,10 @@ class StepsOutlet:
             fields.append_child_value("field", column)
         info.desc().append_child_value("format", "one JSON object per sample")
         self._outlet = pylsl.StreamOutlet(info)
-        self._pylsl = pylsl
 
-    def push(self, line: str, stream_time_s: float | None = None) -> None:
+    def push(self, line: str) -> None:
         self._outlet.push_sample([line])
 
 
 def warn(message: str) -> None:
     print(f"gaitfsr live: {message}", file=sys.stderr, flush=True)
-
-
-def finite_or_none(value: object) -> object:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
