@@ -73,3 +73,17 @@ def test_ctrl_c_ends_live_with_130_and_a_summary(shared_data: Path) -> None:
     assert all(list(r) == list(STEP_COLUMNS) for r in rows)
     assert rows[0]["step"] == 0 and rows[0]["valid"] is True
     assert f"steps ({len([r for r in rows if r['valid']])} valid)" in err
+
+
+@pytest.mark.slow
+def test_demo_live_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``gaitfsr demo --live``: a synthetic perturbed replay followed live with its page."""
+    code = main(["demo", "--live", "--quick", "--out", str(tmp_path), "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    steps = [json.loads(x) for x in out.out.splitlines() if x.startswith('{"step"')]
+    assert len(steps) >= 8
+    assert sum(s["valid"] for s in steps) >= len(steps) - 1
+    assert {s["perturbation_kind"] for s in steps[3:]} == {"vertical"}
+    assert "page at http://127.0.0.1:" in out.err
+    assert (tmp_path / "live-demo.c3d").is_file()

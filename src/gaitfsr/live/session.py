@@ -134,9 +134,9 @@ def run_live(
     out = emit or (lambda line: (sys.stdout.write(line + "\n"), sys.stdout.flush()) and None)
     stop = stop or threading.Event()
     run = LiveRun()
+    markerset = load_markerset(opts.markers) if opts.markers else None  # bad input: at once
+    FSRSpec.parse(opts.fsr)
     pylsl = pylsl_module(opts.lsl_config)
-    info = resolve_marker_stream(pylsl, opts.stream, opts.resolve_timeout_s)
-    # the full description (channels, units) comes with the inlet; parse it there
     state = LiveState(f"gaitfsr live: {opts.stream}")
     page = None
     if opts.http_port is not None:
@@ -146,7 +146,6 @@ def run_live(
     outlet = StepsOutlet(pylsl, STEPS_STREAM) if opts.steps_outlet else None
     processor: list[LiveProcessor] = []
     shown: list[PerturbationCondition] = []
-    markerset = load_markerset(opts.markers) if opts.markers else None
 
     def start(layout: Any) -> LiveProcessor:
         for note in layout.notes:
@@ -204,6 +203,9 @@ def run_live(
 
     stats = None
     try:
+        # the page is up meanwhile, saying it waits; the full description (channels,
+        # units) comes with the inlet and is parsed there
+        info = resolve_marker_stream(pylsl, opts.stream, opts.resolve_timeout_s)
         _, stats = pull_frames(
             pylsl,
             info,
