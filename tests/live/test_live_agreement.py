@@ -56,6 +56,10 @@ def test_drops_and_an_outage_invalidate_only_the_affected_steps(
     )
     rows = [json.loads(line) for line in run.lines]
     assert run.replay.outages == 1
+    assert run.live.summary["silences"] >= 1  # the stream stopped ...
+    assert (
+        rows[-1]["toe_off_time_s"] > float(read_trial(treadmill).time_s[-1]) - 2.0
+    )  # ... and was picked up again
     assert run.live.summary["dropped_frames"] >= 0.9 * run.replay.frames_dropped
     t0 = float(read_trial(treadmill).time_s[0])  # outage times count from the first frame
     lo, hi = t0 + outage_at, t0 + outage_at + outage_s

@@ -87,3 +87,15 @@ def test_demo_live_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert {s["perturbation_kind"] for s in steps[3:]} == {"vertical"}
     assert "page at http://127.0.0.1:" in out.err
     assert (tmp_path / "live-demo.c3d").is_file()
+
+
+def test_live_page_port_in_use_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen(1)
+        port = busy.getsockname()[1]
+        code = main(["live", "--lsl", stream_name("nobody"), "--http", str(port), "--wait", "1"])
+    assert code == 2
+    assert f"--http {port}" in capsys.readouterr().err

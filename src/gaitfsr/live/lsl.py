@@ -430,8 +430,15 @@ def _sleep_until(pylsl: ModuleType, lsl_time: float) -> None:
 
 
 def resolve_marker_stream(pylsl: ModuleType, name: str, timeout_s: float) -> Any:
-    """The ``StreamInfo`` (with its full description) of the stream named ``name``."""
-    found = pylsl.resolve_byprop("name", name, minimum=1, timeout=timeout_s)
+    """The ``StreamInfo`` of the stream named ``name`` (its full description comes with
+    the inlet). Looked for in short waves, so that Ctrl-C is answered at once."""
+    deadline = time.monotonic() + timeout_s
+    found: list[Any] = []
+    while not found:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            break
+        found = list(pylsl.resolve_byprop("name", name, minimum=1, timeout=min(0.5, left)))
     if not found:
         raise InputError(
             f"no LSL stream named {name!r} found within {timeout_s:g} s; start the motion-"

@@ -19,6 +19,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
+from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.jsonio import to_json
 
@@ -105,7 +106,13 @@ class LivePage:
 
     def __init__(self, state: LiveState, port: int, host: str = "127.0.0.1") -> None:
         handler = type("Handler", (_Handler,), {"state": state})
-        self.server = ThreadingHTTPServer((host, port), handler)
+        try:
+            self.server = ThreadingHTTPServer((host, port), handler)
+        except OSError as exc:
+            raise InputError(
+                f"--http {port} on {host}: cannot listen there ({exc.strerror}); choose "
+                "another port (0: any free one)"
+            ) from exc
         self.server.daemon_threads = True
         self._thread = threading.Thread(target=self.server.serve_forever, daemon=True)
 
