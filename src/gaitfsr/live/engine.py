@@ -144,6 +144,11 @@ class FrameBuffer:
     def last_index(self) -> int | None:
         return int(self._index[self._stop - 1]) if len(self) else None
 
+    @property
+    def newest_time_s(self) -> float:
+        """Stream time of the newest frame (the buffer must hold one)."""
+        return float(self.time_of(int(self._index[self._stop - 1])))
+
     def time_of(self, index: int | npt.NDArray[np.int64]) -> Any:
         assert self.t0 is not None
         return self.t0 + np.asarray(index) / self.rate_hz
@@ -398,9 +403,9 @@ class LiveProcessor:
                 self._first_s = float(t[k])
             if status == "reset":
                 out.extend(self._lost_to_reset(float(t[k])))
-            now = self.buffer.time_of(int(self.buffer._index[self.buffer._stop - 1]))
+            now = self.buffer.newest_time_s
             if now >= self._next_search:
-                out.extend(self._search(float(now)))
+                out.extend(self._search(now))
         return out
 
     # ------------------------------------------------------------------ windows
