@@ -131,8 +131,16 @@ def run_live(
 ) -> LiveRun:
     """Run until ``stop``, ``max_steps``, the idle timeout or Ctrl-C (then
     ``interrupted``); every step's JSON line goes to ``emit`` (default: stdout)."""
-    out = emit or (lambda line: (sys.stdout.write(line + "\n"), sys.stdout.flush()) and None)
     stop = stop or threading.Event()
+
+    def to_stdout(line: str) -> None:
+        try:
+            sys.stdout.write(line + "\n")
+            sys.stdout.flush()
+        except BrokenPipeError:  # the reader went away (e.g. `| head`): end cleanly
+            stop.set()
+
+    out = emit or to_stdout
     run = LiveRun()
     markerset = load_markerset(opts.markers) if opts.markers else None  # bad input: at once
     FSRSpec.parse(opts.fsr)
