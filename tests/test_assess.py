@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gaitfsr.assess import FSRChoice, FSRSpec, body_values, find_trials
@@ -347,7 +348,8 @@ def test_subject_fsr_is_solved_once_then_cached(
     synthetic_high: tuple[Path, object], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """``--fsr subject``: the solver is called for the subject's body and the detected
-    perturbation, its Eq. 3.5 fits become the limits, and a second run reuses the cache.
+    perturbation, its solved points fitted by Eq. 3.5 become the limits, and a second run
+    reuses the cache.
     (The solver is replaced by a stub: a real solve takes minutes; fsr/region.py has its
     own tests.)"""
     from types import SimpleNamespace
@@ -358,13 +360,14 @@ def test_subject_fsr_is_solved_once_then_cached(
 
     calls: list[tuple[object, object]] = []
 
+    x = np.linspace(-2.25, 0.0, 10)
+    curves = {Limit.LOWER: -0.05 * x**2 - 0.35 * x - 0.30, Limit.UPPER: -0.03 * x**2 - 0.50 * x}
+
     def fake_compute_fsr(body, perturbation, **_kwargs):  # type: ignore[no-untyped-def]
         calls.append((body, perturbation))
-        fits = {
-            Limit.LOWER: SimpleNamespace(coefficients=(-0.05, -0.35, -0.30)),
-            Limit.UPPER: SimpleNamespace(coefficients=(-0.03, -0.50, 0.0)),
-        }
-        return SimpleNamespace(fits=fits, n_solved=20, points=[None] * 20)
+        return SimpleNamespace(
+            solved=lambda limit: (x, curves[limit]), n_solved=20, points=[None] * 20
+        )
 
     monkeypatch.setattr(region, "compute_fsr", fake_compute_fsr)
     monkeypatch.setenv("GAITFSR_CACHE_DIR", str(tmp_path / "cache"))

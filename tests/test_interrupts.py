@@ -168,28 +168,20 @@ def test_an_interrupted_region_raises_and_the_subject_cache_stays_empty(
     assert not (tmp_path / "subject-fsr").exists() or not any((tmp_path / "subject-fsr").iterdir())
 
 
-class _StopOnSecondGeneration:
-    """A SwingEvaluator stand-in: Ctrl-C arrives during the GA's second evaluation."""
+def _stop_on_second_generation() -> type:
+    """The real SwingEvaluator, with Ctrl-C arriving during its second evaluation."""
+    from gaitfsr.fsr.evolutionary import SwingEvaluator
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self.calls = 0
+    class StopOnSecondGeneration(SwingEvaluator):
+        calls = 0
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        from gaitfsr.fsr.evolutionary import GASettings
+        def evaluate(self, z: np.ndarray, x_nd: float) -> dict[str, np.ndarray]:
+            type(self).calls += 1
+            if type(self).calls == 2:
+                raise KeyboardInterrupt
+            return super().evaluate(z, x_nd)
 
-        n = GASettings(population=8).n_variables
-        return np.zeros(n), np.ones(n)
-
-    def initial_population(self, x_nd: float, rng: np.random.Generator) -> np.ndarray:
-        lo, hi = self.bounds()
-        return lo + (hi - lo) * rng.random((8, lo.size))
-
-    def evaluate(self, z: np.ndarray, x_nd: float) -> dict[str, np.ndarray]:
-        self.calls += 1
-        if self.calls == 2:
-            raise KeyboardInterrupt
-        n = z.shape[0]
-        return {"cost": np.ones(n), "feasible": np.zeros(n, dtype=bool), "v0_nd": np.zeros(n)}
+    return StopOnSecondGeneration
 
 
 def test_an_interrupted_ga_point_is_not_recorded(
@@ -201,7 +193,7 @@ def test_an_interrupted_ga_point_is_not_recorded(
     from gaitfsr.fsr.problem import Limit
     from gaitfsr.fsr.sweep import SolverName, SweepSettings, build_tasks, solve_point
 
-    monkeypatch.setattr(evo, "SwingEvaluator", _StopOnSecondGeneration)
+    monkeypatch.setattr(evo, "SwingEvaluator", _stop_on_second_generation())
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
     settings = SweepSettings(
         positions_nd=(-1.25,),

@@ -45,7 +45,13 @@ def test_page_shows_steps_arriving_during_a_replay(shared_data: Path, tmp_path: 
     def session() -> None:
         try:
             result["run"] = replay_and_listen(
-                trial, speed=1.5, http_port=0, idle_timeout_s=4.0, on_ready=on_ready
+                # half speed: steps keep arriving for ~24 s, however long Chromium takes
+                # to start on a busy machine
+                trial,
+                speed=0.5,
+                http_port=0,
+                idle_timeout_s=4.0,
+                on_ready=on_ready,
             )
         except BaseException as exc:
             result["error"] = exc
@@ -63,7 +69,8 @@ def test_page_shows_steps_arriving_during_a_replay(shared_data: Path, tmp_path: 
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and worker.is_alive():
             seen.append(json.loads(browser.evaluate(_STATE_JS)))
-            if seen[-1]["steps"] >= 8:
+            counts_so_far = {v["steps"] for v in seen if v["steps"] > 0}
+            if seen[-1]["steps"] >= 8 and len(counts_so_far) >= 3:
                 break
             time.sleep(0.3)
         shot = browser.screenshot(tmp_path / "live.png")
