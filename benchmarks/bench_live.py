@@ -67,7 +67,7 @@ import numpy as np
 warnings.simplefilter("ignore")
 from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver
 from gaitfsr.live.engine import LiveProcessor
-from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.mocap.c3d import read_trial
 
 trial = read_trial(sys.argv[1])

@@ -19,8 +19,8 @@ from benchmarks.common import Result, best_of
 from gaitfsr.fsr.limits import PolynomialLimit
 from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
-from gaitfsr.measures.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.measures.trial_measures import compute_trial_measures
+from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.units import Normalization
 

@@ -134,7 +134,7 @@ def _hand_states(n_steps: int = 8, nan_step: int | None = 3):  # type: ignore[no
     """
     import numpy as np
 
-    from gaitfsr.measures.states import Side, StepState, StepStates
+    from gaitfsr.mocap.states import Side, StepState, StepStates
     from gaitfsr.units import Normalization
 
     steps = []
@@ -433,7 +433,7 @@ def test_a_named_perturbation_replaces_the_detected_one(
     import csv
 
     from gaitfsr.assess import assess_trial
-    from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.mocap.states import PerturbationCondition
 
     trial, _ = synthetic_high  # the platform moves vertically at 3 Hz, 2.5 cm
     named = PerturbationCondition.parse("rotation 1Hz 5deg")

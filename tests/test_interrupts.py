@@ -156,7 +156,7 @@ def test_an_interrupted_region_raises_and_the_subject_cache_stays_empty(
 
     from gaitfsr.assess import CACHE_ENV, subject_limits
     from gaitfsr.fsr import region
-    from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.mocap.states import PerturbationCondition
 
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "subject-fsr"))
     # the subject's region on a coarse mesh: the interrupt, not the mesh, is under test

@@ -211,7 +211,7 @@ def test_spectrum_figure_marks_the_detected_frequency() -> None:
 
     import numpy as np
 
-    from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.mocap.states import PerturbationCondition
     from gaitfsr.model.perturbation import PerturbationKind
     from gaitfsr.report.assess_figures import perturbation_spectrum_figure
 
@@ -274,7 +274,7 @@ def test_exfsr_strip_draws_every_step_and_marks_the_ones_outside() -> None:
 
     from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
     from gaitfsr.measures.exfsr import extended_fsr
-    from gaitfsr.measures.states import Side, StepState
+    from gaitfsr.mocap.states import Side, StepState
     from gaitfsr.report.assess_figures import exfsr_strip_figure
 
     limits = FSRLimits(

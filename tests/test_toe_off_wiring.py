@@ -19,7 +19,7 @@ import pytest
 import gaitfsr.assess as assess
 from gaitfsr.cli import main
 from gaitfsr.fsr.problem import FSRFormulation
-from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 
 PIG = Path("overground") / "PiG_Motion-FlatFoot-Full.c3d"

@@ -48,7 +48,7 @@ _LAZY: dict[str, str] = {
     "detect_events": "gaitfsr.mocap.events",
     "step_states": "gaitfsr.mocap.steps",
     "synthesize_c3d": "gaitfsr.mocap.synthetic",
-    "StepStates": "gaitfsr.measures.states",
+    "StepStates": "gaitfsr.mocap.states",
     "compute_trial_measures": "gaitfsr.measures.trial_measures",
     "TrialMeasures": "gaitfsr.measures.trial_measures",
     "spearman_table": "gaitfsr.measures.cohort",
@@ -111,10 +111,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from gaitfsr.fsr.region import FSRResult, compute_fsr
     from gaitfsr.fsr.tables import fsr_limits
     from gaitfsr.measures.cohort import spearman_table
-    from gaitfsr.measures.states import StepStates
     from gaitfsr.measures.trial_measures import TrialMeasures, compute_trial_measures
     from gaitfsr.mocap.c3d import read_trial
     from gaitfsr.mocap.events import detect_events
+    from gaitfsr.mocap.states import StepStates
     from gaitfsr.mocap.steps import step_states
     from gaitfsr.mocap.synthetic import synthesize_c3d
     from gaitfsr.mocap.trial import Trial

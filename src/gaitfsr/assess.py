@@ -41,10 +41,10 @@ from gaitfsr.fsr.fit import fit_region_limit
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.fsr.problem import Limit
 from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
-from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
 from gaitfsr.mocap.markersets import MarkerSet
+from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
 from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass

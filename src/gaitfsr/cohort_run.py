@@ -51,7 +51,7 @@ from gaitfsr.measures.cohort import (
     ordered_labels,
     spearman_table,
 )
-from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("participant", "group", "condition", "trial")

@@ -14,7 +14,7 @@ from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver, steps_toe_o
 from gaitfsr.errors import InputError
 from gaitfsr.live.engine import FrameBuffer, LiveProcessor, LiveSettings
 from gaitfsr.live.lsl import StreamClock, marker_stream_info, parse_layout, pylsl_module
-from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize
 from gaitfsr.mocap.trial import Trial

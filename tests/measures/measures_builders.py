@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gaitfsr.measures.states import PerturbationCondition, Side, StepState, StepStates
+from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.units import Normalization
 
 

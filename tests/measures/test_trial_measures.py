@@ -11,9 +11,9 @@ from measures_builders import make_states, make_step, walking_trial
 
 from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
-from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.measures.trial_measures import MEASURE_UNITS, compute_trial_measures
 from gaitfsr.measures.xcom import xcom_measures
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
 
 LOW = PerturbationCondition(PerturbationKind.VERTICAL, 1.0, amplitude_m=0.01)

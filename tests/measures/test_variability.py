@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from measures_builders import make_states, make_step
 
 from gaitfsr.errors import InputError
-from gaitfsr.measures.states import Side
 from gaitfsr.measures.variability import (
     cv_pct,
     gait_cycle_times_s,
@@ -20,6 +19,7 @@ from gaitfsr.measures.variability import (
     swing_phase_pct,
     variability_summary,
 )
+from gaitfsr.mocap.states import Side
 
 samples = st.lists(st.floats(0.5, 2.0, allow_nan=False), min_size=3, max_size=60)
 

@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 from measures_builders import make_states, make_step, walking_trial
 
 from gaitfsr.errors import InputError
-from gaitfsr.measures.states import StepStates
 from gaitfsr.measures.xcom import (
     extrapolated_com_m,
     leg_length_from_height_m,
@@ -19,6 +18,7 @@ from gaitfsr.measures.xcom import (
     time_to_boundary_s,
     xcom_measures,
 )
+from gaitfsr.mocap.states import StepStates
 from gaitfsr.units import Normalization
 
 

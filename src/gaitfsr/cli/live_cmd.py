@@ -162,7 +162,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _perturbation(args: argparse.Namespace) -> Any:
-    from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.mocap.states import PerturbationCondition
     from gaitfsr.model.perturbation import PerturbationKind
 
     if args.perturbation is None:

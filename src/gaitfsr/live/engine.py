@@ -45,12 +45,12 @@ import numpy.typing as npt
 from gaitfsr.assess import relabel, step_rows
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import compute_trial_measures
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, KinematicDetector
 from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.platform import trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames
+from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.steps import (
     DEFAULT_STEP_OPTIONS,
     LEG_LENGTH_PER_HEIGHT,

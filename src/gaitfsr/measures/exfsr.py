@@ -30,7 +30,7 @@ from gaitfsr.fsr.limits import (
     envelope_distance,
     quadratic_distance,
 )
-from gaitfsr.measures.states import (
+from gaitfsr.mocap.states import (
     ExcludedStep,
     PerturbationCondition,
     StepStates,

@@ -25,9 +25,9 @@ from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.fsr.tables import TABLE2_SOURCE, LimitSource, fsr_limits, resolve_source
 from gaitfsr.measures.exfsr import ExFSRMeasures, exfsr_measures
-from gaitfsr.measures.states import ExcludedStep, PerturbationCondition, StepStates
 from gaitfsr.measures.variability import Strides, strides_from_steps, variability_summary
 from gaitfsr.measures.xcom import XCOMMeasures, xcom_measures
+from gaitfsr.mocap.states import ExcludedStep, PerturbationCondition, StepStates
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.units import Normalization
 

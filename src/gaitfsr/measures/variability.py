@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.measures.states import ExcludedStep, Side, StepStates, split_usable
+from gaitfsr.mocap.states import ExcludedStep, Side, StepStates, split_usable
 
 FloatArray = npt.NDArray[np.float64]
 

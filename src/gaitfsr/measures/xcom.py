@@ -6,7 +6,7 @@
 
 along the walking direction, with l the trochanteric (leg) length and BOS the most
 anterior toe point in contact (glossary). Positions and velocities are relative to the
-standing toe, as in :class:`~gaitfsr.measures.states.StepState`: on a treadmill or a
+standing toe, as in :class:`~gaitfsr.mocap.states.StepState`: on a treadmill or a
 moving platform the inverted pendulum of Hof et al. pivots on the foot, which moves
 with the belt, so the COM velocity that extrapolates toward the BOS boundary is the one
 relative to the foot, not to the lab (docs/measures.md).
@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive
-from gaitfsr.measures.states import (
+from gaitfsr.mocap.states import (
     ExcludedStep,
     StepState,
     StepStates,

@@ -24,7 +24,7 @@ import numpy.typing as npt
 from scipy.signal import welch
 
 from gaitfsr.errors import InputError
-from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.mocap.trial import Trial
 from gaitfsr.model.perturbation import PerturbationKind
 

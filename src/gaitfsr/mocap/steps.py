@@ -29,7 +29,6 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive
-from gaitfsr.measures.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.mocap.com import estimate_com
 from gaitfsr.mocap.events import (
     HEEL_STRIKE,
@@ -51,6 +50,7 @@ from gaitfsr.mocap.markersets import (
 )
 from gaitfsr.mocap.platform import platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
+from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.units import Normalization
 
@@ -320,7 +320,7 @@ def step_states(
     leg_length_m: float | None = None,
     options: StepOptions = DEFAULT_STEP_OPTIONS,
 ) -> StepStates:
-    """A trial's per-step COM states (``measures/states.py``) with validity and reasons.
+    """A trial's per-step COM states (``mocap/states.py``) with validity and reasons.
 
     ``events``: given events (e.g. the file's), else detected by ``method``. Body height
     comes from ``height_m`` or the file's metadata (InputError asking for ``--height``

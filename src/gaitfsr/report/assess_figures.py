@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.measures.exfsr import ExFSR
-from gaitfsr.measures.states import PerturbationCondition, StepState, StepStates
+from gaitfsr.mocap.states import PerturbationCondition, StepState, StepStates
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.report.html import EmbeddedFigure, embed_figure
 

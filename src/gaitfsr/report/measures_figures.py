@@ -30,7 +30,7 @@ from gaitfsr.measures.cohort import (
     ordered_labels,
 )
 from gaitfsr.measures.exfsr import ExFSR, StepMargin
-from gaitfsr.measures.states import StepState
+from gaitfsr.mocap.states import StepState
 
 #: Thesis Fig. 12 colours: low perturbation red, high perturbation dark blue.
 CONDITION_COLOURS: dict[str, str] = {Condition.LOW: "#d62728", Condition.HIGH: "#1f3b73"}

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitfsr.measures.states import (
+from gaitfsr.mocap.states import (
     Side,
     StepState,
     segment_min,
