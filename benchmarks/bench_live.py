@@ -68,7 +68,7 @@ warnings.simplefilter("ignore")
 from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver
 from gaitfsr.live.engine import LiveProcessor
 from gaitfsr.mocap.states import PerturbationCondition
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
 
 trial = read_trial(sys.argv[1])
 rate, n_markers = float(sys.argv[2]), int(sys.argv[3])

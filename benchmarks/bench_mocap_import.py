@@ -39,10 +39,10 @@ def make_long_trial(out: Path) -> Path:
 
 
 def run() -> list[Result]:
-    from gaitfsr.mocap.c3d import Backend, Isolation, read_trial
     from gaitfsr.mocap.com import estimate_com
     from gaitfsr.mocap.filtering import clean_markers
     from gaitfsr.mocap.frames import detect_progression
+    from gaitfsr.mocap.io.c3d import Backend, Isolation, read_trial
     from gaitfsr.mocap.kinematics_table import kinematics_table
     from gaitfsr.mocap.markersets import PLUG_IN_GAIT
     from gaitfsr.mocap.rigid import foot_points

@@ -15,8 +15,8 @@ import tempfile
 from pathlib import Path
 
 from benchmarks.common import Result, best_of
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.events import EventMethod, detect_events
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, high_perturbation_below_g, synthesize_c3d
 

@@ -128,7 +128,7 @@ def test_a_trc_with_a_column_missing_in_every_row_is_refused(
 ) -> None:
     """Issue 17, defect 2: three cells short in every row once gave a report (exit 0)
     from markers read in their neighbours' columns."""
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     trial = read_trial(shared_data / "treadmill/treadmill_events.c3d")
     names = list(trial.markers)

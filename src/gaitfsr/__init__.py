@@ -43,8 +43,8 @@ _LAZY: dict[str, str] = {
     "FSRResult": "gaitfsr.fsr.region",
     "fsr_limits": "gaitfsr.fsr.tables",
     "FSRLimits": "gaitfsr.fsr.limits",
-    "read_trial": "gaitfsr.mocap.c3d",
-    "Trial": "gaitfsr.mocap.trial",
+    "read_trial": "gaitfsr.mocap.io.c3d",
+    "Trial": "gaitfsr.mocap.io.trial",
     "detect_events": "gaitfsr.mocap.events",
     "step_states": "gaitfsr.mocap.steps",
     "synthesize_c3d": "gaitfsr.mocap.synthetic",
@@ -112,12 +112,12 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from gaitfsr.fsr.tables import fsr_limits
     from gaitfsr.measures.cohort import spearman_table
     from gaitfsr.measures.trial_measures import TrialMeasures, compute_trial_measures
-    from gaitfsr.mocap.c3d import read_trial
     from gaitfsr.mocap.events import detect_events
+    from gaitfsr.mocap.io.c3d import read_trial
+    from gaitfsr.mocap.io.trial import Trial
     from gaitfsr.mocap.states import StepStates
     from gaitfsr.mocap.steps import step_states
     from gaitfsr.mocap.synthetic import synthesize_c3d
-    from gaitfsr.mocap.trial import Trial
     from gaitfsr.model.anthropometry import BodyParameters, StrengthProfile, winter
     from gaitfsr.model.dynamics import SwingModel
     from gaitfsr.model.perturbation import Perturbation, PerturbationKind

@@ -2,7 +2,7 @@
 
 Pipeline (thesis §3.4, §4.3-4.4):
 
-1. read the trial (C3D or TRC, :func:`gaitfsr.mocap.c3d.read_trial`); height and mass
+1. read the trial (C3D or TRC, :func:`gaitfsr.mocap.io.c3d.read_trial`); height and mass
    come from the file's metadata, overridden by the caller's values; without either the
    trial is refused with an :class:`InputError` asking for them;
 2. per-step COM states relative to the BOS (``mocap/steps.py``), each step with its
@@ -43,10 +43,10 @@ from gaitfsr.fsr.problem import Limit
 from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
+from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import MarkerSet
 from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
-from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.perturbation import Perturbation
 from gaitfsr.model.toe_off import ToeOffState
@@ -170,7 +170,7 @@ def measure_trials_toe_off(
 def measure_files_toe_off(paths: Sequence[str | Path]) -> tuple[ToeOffState | None, list[str]]:
     """:func:`measure_trials_toe_off` over trial files (or folders of them), read as
     ``assess`` reads them (``gaitfsr fsr compute --toe-off-from``)."""
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     files = [f for p in paths for f in find_trials(p)]
     return measure_trials_toe_off([read_trial(f) for f in files])
@@ -441,7 +441,7 @@ def build_summary(
 
 def _read(path: Path, height_m: float | None, mass_kg: float | None) -> tuple[Trial, str]:
     """Read the trial, then apply the flags over the file's subject metadata."""
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     with catch_warnings():  # the reader's notes reach the summary's warnings instead
         simplefilter("ignore", InputWarning)

@@ -664,7 +664,7 @@ def _assess_function(
         load_formulation_spec,
         measure_trials_toe_off,
     )
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     spec = FSRSpec.parse(fsr)
     choice = ToeOffChoice.parse(toe_off)

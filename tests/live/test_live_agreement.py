@@ -15,7 +15,7 @@ import pytest
 from live_helpers import agreement, offline_steps, replay_and_listen
 
 from gaitfsr.live.lsl import Faults
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 

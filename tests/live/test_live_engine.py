@@ -14,10 +14,10 @@ from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver, steps_toe_o
 from gaitfsr.errors import InputError
 from gaitfsr.live.engine import FrameBuffer, LiveProcessor, LiveSettings
 from gaitfsr.live.lsl import StreamClock, marker_stream_info, parse_layout, pylsl_module
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize
-from gaitfsr.mocap.trial import Trial
 
 
 def test_buffer_marks_skipped_frames_dropped_and_ignores_repeats() -> None:

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.realdata
 
 
 def test_treadmill_events_give_plausible_gct_and_spp(shared_data: Path) -> None:
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     trial = read_trial(shared_data / "treadmill" / "treadmill_events.c3d")
     for side in ("left", "right"):

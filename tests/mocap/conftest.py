@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from gaitfsr.mocap.c3d_format import _inspect
+from gaitfsr.mocap.io.c3d_format import _inspect
 
 #: Fields :func:`edit_c3d` can set: header words (1-based frame range, frame rate) and the
 #: parameters that say the same things.

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.com import ComMethod, com_proxy, estimate_com, segmental_com
 from gaitfsr.mocap.filtering import clean_markers, fill_gaps, lowpass
 from gaitfsr.mocap.frames import detect_progression
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES
 
 pytestmark = pytest.mark.realdata

@@ -18,8 +18,8 @@ from gaitfsr.mocap.events import (
     heel_impact_times,
     zeni_times,
 )
+from gaitfsr.mocap.io.trial import ForcePlate, Trial
 from gaitfsr.mocap.synthetic import SyntheticSpec, synthesize
-from gaitfsr.mocap.trial import ForcePlate, Trial
 from gaitfsr.model.perturbation import Axis, Perturbation, Sinusoid
 
 SPEC = SyntheticSpec(duration_s=10.0, seed=11)
@@ -183,7 +183,7 @@ def test_forceplate_side_comes_from_the_foot_over_the_cop() -> None:
 
 def test_merge_prefers_plates_fills_holes_and_never_doubles_a_stride() -> None:
     from gaitfsr.mocap.events import merge_events
-    from gaitfsr.mocap.trial import Event
+    from gaitfsr.mocap.io.trial import Event
 
     kin = [
         Event("left", "heel_strike", 1.00, "kinematic"),

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, EventMethod, detect_events
-from gaitfsr.mocap.trial import Event, Trial
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trial import Event, Trial
 
 pytestmark = pytest.mark.realdata
 

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.filtering import MAX_GAP_S, clean_markers, fill_gaps, lowpass, runs
+from gaitfsr.mocap.io.c3d import read_trial
 
 RATE = 100.0
 T = np.arange(1000) / RATE

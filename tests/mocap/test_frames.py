@@ -10,10 +10,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.frames import Locomotion, detect_progression, platform_motion
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES
-from gaitfsr.mocap.trial import Trial
 
 # (file, expected forward lab axis, locomotion) read off each file's own geometry
 EXPECTED = [

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.kinematics_table import kinematics_table
 from gaitfsr.mocap.synthetic import GroundTruth, SyntheticSpec, synthesize_c3d
 from gaitfsr.model.perturbation import Axis, Perturbation, Sinusoid

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import (
     PLUG_IN_GAIT,
     THESIS_PLATES,
@@ -17,7 +18,6 @@ from gaitfsr.mocap.markersets import (
     pick,
     pick_group,
 )
-from gaitfsr.mocap.trial import Trial
 
 
 def _trial(names: list[str]) -> Trial:

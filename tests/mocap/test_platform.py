@@ -124,9 +124,9 @@ def test_one_platform_motion_type_serves_frames_and_characterization() -> None:
     condition (the offset between the references is a constant)."""
     from gaitfsr.mocap import frames
     from gaitfsr.mocap.frames import Locomotion, Progression
+    from gaitfsr.mocap.io.trial import Trial
     from gaitfsr.mocap.markersets import THESIS_PLATES
     from gaitfsr.mocap.platform import MotionReference
-    from gaitfsr.mocap.trial import Trial
 
     assert frames.PlatformMotion is PlatformMotion
     t = np.arange(0.0, 6.0, 0.01)

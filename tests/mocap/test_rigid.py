@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES
 from gaitfsr.mocap.rigid import (
     calibrate_point,
@@ -21,7 +22,6 @@ from gaitfsr.mocap.rigid import (
     rigid_fit,
     virtual_marker,
 )
-from gaitfsr.mocap.trial import Trial
 
 PLATE = np.array([[0.0, 0.0, 0.0], [0.12, 0.01, 0.0], [0.05, 0.04, 0.01], [0.06, -0.04, 0.02]])
 seeds = st.integers(min_value=0, max_value=2**31 - 1)

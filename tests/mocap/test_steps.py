@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trial import Event, Subject
 from gaitfsr.mocap.states import Side
 from gaitfsr.mocap.steps import TrialKinematics, step_states, steps_from_kinematics
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize, synthesize_c3d
-from gaitfsr.mocap.trial import Event, Subject
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.units import G, Normalization
 

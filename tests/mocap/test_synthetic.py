@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.events import EventMethod, detect_events
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.platform import characterize, platform_motion
 from gaitfsr.mocap.synthetic import (
     PARTICIPANTS,

@@ -19,7 +19,7 @@ import pytest
 
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.fsr.tables import fsr_limits
-from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, cohort_specs, synthesize

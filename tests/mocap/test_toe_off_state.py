@@ -16,6 +16,7 @@ import pytest
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import hip_joint_centres
+from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.synthetic import SyntheticSpec, synthesize
 from gaitfsr.mocap.toe_off_state import (
     ANGLE_FLOOR_RAD,
@@ -27,7 +28,6 @@ from gaitfsr.mocap.toe_off_state import (
     pool_toe_off_states,
     toe_off_samples,
 )
-from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.indices import Joint, Segment
 from gaitfsr.model.joints import joint_angles, joint_velocities
 

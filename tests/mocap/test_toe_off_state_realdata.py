@@ -30,8 +30,8 @@ import ezc3d
 import numpy as np
 import pytest
 
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.filtering import fill_gaps, lowpass
+from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.toe_off_state import ToeOffSamples, toe_off_samples
 from gaitfsr.model.indices import Joint
 

@@ -9,10 +9,10 @@ from rich.console import Console
 from rich.table import Table
 
 from gaitfsr.cli.common import add_json_flag, emit_json
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.events import EventMethod, detect_events
-from gaitfsr.mocap.trc import read_trc
-from gaitfsr.mocap.trial import Trial
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trc import read_trc
+from gaitfsr.mocap.io.trial import Trial
 
 CLI_METHODS = (EventMethod.AUTO, EventMethod.FORCEPLATE, EventMethod.KINEMATIC)
 

@@ -12,11 +12,11 @@ from rich.console import Console
 from gaitfsr.cli.common import add_json_flag, emit_json
 from gaitfsr.errors import InputError
 from gaitfsr.jsonio import require_writable
-from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.com import ComMethod
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trial import Subject, Trial
 from gaitfsr.mocap.kinematics_table import kinematics_table
 from gaitfsr.mocap.markersets import load_markerset
-from gaitfsr.mocap.trial import Subject, Trial
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 
 

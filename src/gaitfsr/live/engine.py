@@ -2,7 +2,7 @@
 
 Frames arrive one by one (:meth:`LiveProcessor.push`); each step's result is out as soon
 as the step's closing toe-off is confirmed. Nothing here re-implements the pipeline: a
-window of the most recent frames is made into a :class:`~gaitfsr.mocap.trial.Trial` and
+window of the most recent frames is made into a :class:`~gaitfsr.mocap.io.trial.Trial` and
 handed to the offline functions (``KinematicDetector`` for events, ``trial_kinematics`` and
 ``steps_from_kinematics`` for the COM states, ``compute_trial_measures`` and
 ``assess.step_rows`` for the row), so frames, COM, toe point, events and step states are
@@ -47,6 +47,7 @@ from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.measures.trial_measures import compute_trial_measures
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, KinematicDetector
+from gaitfsr.mocap.io.trial import Event, Subject, Trial
 from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.platform import trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames
@@ -58,7 +59,6 @@ from gaitfsr.mocap.steps import (
     steps_from_kinematics,
     trial_kinematics,
 )
-from gaitfsr.mocap.trial import Event, Subject, Trial
 from gaitfsr.units import Normalization
 
 FloatArray = npt.NDArray[np.float64]

@@ -341,7 +341,7 @@ def replay_trial(
     reconnect after an outage; ``stop`` ends the replay early.
     """
     from gaitfsr.assess import find_trials
-    from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.mocap.io.c3d import read_trial
 
     if not (0.0 < speed <= 100.0):
         raise InputError(f"--speed {speed}: give a factor in (0, 100]")

@@ -26,9 +26,9 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.frames import Progression
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, pick_group
 from gaitfsr.mocap.rigid import cluster_frames
-from gaitfsr.mocap.trial import Trial
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -46,7 +46,7 @@ import numpy.typing as npt
 from scipy.signal import butter, filtfilt, find_peaks
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.trial import Event, ForcePlate, Trial
+from gaitfsr.mocap.io.trial import Event, ForcePlate, Trial
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

@@ -31,10 +31,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset, pick, pick_group
 from gaitfsr.mocap.platform import MotionReference, PlatformMotion
 from gaitfsr.mocap.rigid import cluster_frames
-from gaitfsr.mocap.trial import Trial
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -33,9 +33,9 @@ from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import ComEstimate, ComMethod, estimate_com
 from gaitfsr.mocap.filtering import CUTOFF_HZ, MAX_GAP_S, InvalidInterval, clean_markers
 from gaitfsr.mocap.frames import Progression, detect_progression, platform_motion
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset
 from gaitfsr.mocap.rigid import FootPoints, foot_points
-from gaitfsr.mocap.trial import Trial
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.trial import Trial
+from gaitfsr.mocap.io.trial import Trial
 
 
 class ToePointMethod(Enum):

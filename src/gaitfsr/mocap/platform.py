@@ -24,8 +24,8 @@ import numpy.typing as npt
 from scipy.signal import welch
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.states import PerturbationCondition
-from gaitfsr.mocap.trial import Trial
 from gaitfsr.model.perturbation import PerturbationKind
 
 FloatArray = npt.NDArray[np.float64]

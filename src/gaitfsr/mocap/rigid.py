@@ -24,8 +24,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, ToePointMethod, pick
-from gaitfsr.mocap.trial import Trial
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

@@ -41,6 +41,7 @@ from gaitfsr.mocap.events import (
     sagittal_axes,
 )
 from gaitfsr.mocap.frames import detect_progression
+from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import (
     HEEL_TO_TOE_MARKER_RATIO,
     PLUG_IN_GAIT,
@@ -51,7 +52,6 @@ from gaitfsr.mocap.markersets import (
 from gaitfsr.mocap.platform import platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
 from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
-from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.units import Normalization
 
 FloatArray = npt.NDArray[np.float64]

@@ -47,8 +47,8 @@ from scipy.interpolate import CubicSpline
 
 from gaitfsr.errors import InputError, require_in_range
 from gaitfsr.mocap.com import PROXY_OFFSETS, ComMethod
+from gaitfsr.mocap.io.trial import Event, Subject, Trial
 from gaitfsr.mocap.states import PerturbationCondition
-from gaitfsr.mocap.trial import Event, Subject, Trial
 from gaitfsr.model.anthropometry import WINTER_TABLE
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,

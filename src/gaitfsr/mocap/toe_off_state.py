@@ -56,8 +56,8 @@ from gaitfsr.mocap.com import hip_joint_centres
 from gaitfsr.mocap.events import TOE_OFF, EventMethod, detect_events
 from gaitfsr.mocap.filtering import clean_markers
 from gaitfsr.mocap.frames import Progression, detect_progression
+from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, MarkerSet, pick, pick_group
-from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.toe_off import ToeOffState

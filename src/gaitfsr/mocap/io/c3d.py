@@ -1,6 +1,6 @@
 """C3D import: ``read_trial(path) -> Trial``, SI units, the file's own clock.
 
-What is read, and how it maps onto :class:`~gaitfsr.mocap.trial.Trial`:
+What is read, and how it maps onto :class:`~gaitfsr.mocap.io.trial.Trial`:
 
 - **Markers** (``Trial.markers``): every positional ``POINT`` label except the model
   outputs listed below, in metres. The file's ``POINT:UNITS`` (``mm``, ``cm``, ``m``) is
@@ -37,7 +37,7 @@ promise against the file's size, the frame count and first frame from every witn
 file has, rates against ``POINT:RATE``/``ANALOG:RATE``). Where it believed one part of the
 file over another, an :class:`~gaitfsr.errors.InputWarning` says which and why, and
 ``Trial.notes`` keeps it. By default the data are then read with numpy
-(:mod:`gaitfsr.mocap.c3d_format`, :class:`Backend`), which cannot crash the process;
+(:mod:`gaitfsr.mocap.io.c3d_format`, :class:`Backend`), which cannot crash the process;
 when ezc3d is used it runs in a forked child process (:class:`Isolation`), so even a
 crash inside it is an :class:`InputError` naming the file.
 """
@@ -57,8 +57,17 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, InputWarning
-from gaitfsr.mocap.c3d_format import C3DLayout, check_c3d_structure, read_c3d_arrays
-from gaitfsr.mocap.trial import Event, ForcePlate, Subject, Trial, check_trial_file
+from gaitfsr.mocap.io.c3d_format import C3DLayout, check_c3d_structure, read_c3d_arrays
+from gaitfsr.mocap.io.trc import read_trc
+from gaitfsr.mocap.io.trial import (
+    UNIT_TO_M,
+    Event,
+    ForcePlate,
+    Subject,
+    Trial,
+    check_marker_scale,
+    check_trial_file,
+)
 from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
 
 __all__ = [
@@ -72,9 +81,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-
-#: Metres per unit of ``POINT:UNITS`` (C3D User Guide, the POINT group).
-UNIT_TO_M: Mapping[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "m": 1.0}
 
 #: Event labels that are heel strikes / toe-offs (Vicon Nexus; the walkNorm files' m/e).
 HEEL_STRIKE_LABELS = frozenset({"foot strike", "mfs", "efs", "heel strike", "fs", "hs"})
@@ -95,19 +101,12 @@ _PIG_AXIS_PREFIXES = frozenset(
 #: are the model's one range (HEIGHT_RANGE_M, MASS_RANGE_KG from model/anthropometry.py).
 LEG_LENGTH_RANGE_M = (0.2, 1.5)
 
-#: Plausible median distance of a body's markers from their centre (m). Outside it the
-#: markers' unit is almost certainly mislabelled (metres read as mm give ~0.0005 m).
-MARKER_RADIUS_RANGE_M = (0.01, 3.0)
-
-#: At most this many (evenly spaced) frames are used by :func:`check_marker_scale`.
-MARKER_SCALE_FRAMES = 200
-
 #: Seconds we wait for the ezc3d child process before calling the file unreadable.
 CHILD_TIMEOUT_S = 120.0
 
 
 class Backend(Enum):
-    """Who reads the data section. ``NUMPY``: :mod:`gaitfsr.mocap.c3d_format` (pure
+    """Who reads the data section. ``NUMPY``: :mod:`gaitfsr.mocap.io.c3d_format` (pure
     Python + numpy, identical arrays to ezc3d on every shared recording, ~20x faster);
     ``EZC3D``: the ezc3d library (run as :class:`Isolation` says). Force plates of types
     1 and 3 always go through ezc3d's plate module."""
@@ -343,39 +342,6 @@ def _unit_scale(path: str, point_group: Mapping[str, Any]) -> float:
     return UNIT_TO_M[unit]
 
 
-def check_marker_scale(path: str, markers: Mapping[str, FloatArray]) -> None:
-    """InputError when the markers' size is not a body's (a unit mix-up).
-
-    The body radius of a frame is the median distance of its labelled markers from their
-    median position (robust to a few stray markers); its median over frames must lie in
-    :data:`MARKER_RADIUS_RANGE_M`. Unlabelled trajectories (``*12``) are ignored.
-    """
-    named = [xyz for name, xyz in markers.items() if not name.startswith("*")]
-    if len(named) < 3:
-        return
-    step = max(1, named[0].shape[0] // MARKER_SCALE_FRAMES)
-    stack = np.stack([x[::step] for x in named], axis=1)  # (frames, m, 3), subsampled
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        centre = np.nanmedian(stack, axis=1, keepdims=True)
-        radius = np.nanmedian(np.linalg.norm(stack - centre, axis=2), axis=1)
-    radius = radius[np.isfinite(radius)]
-    if radius.size == 0:
-        return
-    median = float(np.median(radius))
-    low, high = MARKER_RADIUS_RANGE_M
-    if not low <= median <= high:
-        hint = (
-            "the markers look like metres labelled as mm"
-            if median < low
-            else "the markers look like mm labelled as metres"
-        )
-        raise InputError(
-            f"{path}: the markers' median distance from their centre is {median:.4g} m "
-            f"(a body gives [{low:g}, {high:g}] m): {hint}. Fix POINT:UNITS in the file"
-        )
-
-
 def read_trial(
     path: str | os.PathLike[str],
     *,
@@ -396,8 +362,6 @@ def read_trial(
     p = str(path)
     check_trial_file(p)
     if p.lower().endswith(".trc"):
-        from gaitfsr.mocap.trc import read_trc
-
         return read_trc(p, subject=subject, check_units=check_units)
     if backend is Backend.NUMPY:
         try:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError, InputWarning
-from gaitfsr.mocap.c3d import Backend, Isolation, check_c3d_structure, read_trial
+from gaitfsr.mocap.io.c3d import Backend, Isolation, check_c3d_structure, read_trial
 
 pytestmark = pytest.mark.realdata
 
@@ -136,7 +136,7 @@ def test_not_a_c3d_file(tmp_path: Path) -> None:
 )
 def test_vectorized_plates_match_ezc3d_extraction(shared_data: Path, name: str) -> None:
     """Our type-2/4 plate computation against ezc3d's own force-plate module."""
-    from gaitfsr.mocap.c3d import _plates, _raw_c3d
+    from gaitfsr.mocap.io.c3d import _plates, _raw_c3d
 
     path = str(shared_data / name)
     trial = read_trial(path)
@@ -185,7 +185,7 @@ def test_unit_mix_ups_are_named(shared_data: Path, tmp_path: Path, edit: str, ma
         read_trial(path)
     assert str(path) in str(info.value)
     if edit == "height-in-metres":  # an explicit subject replaces the bad metadata
-        from gaitfsr.mocap.trial import Subject
+        from gaitfsr.mocap.io.trial import Subject
 
         trial = read_trial(path, subject=Subject(height_m=1.505, mass_kg=47.5))
         assert trial.subject.height_m == 1.505
@@ -199,7 +199,7 @@ PLUG_IN = "overground/PlugInC3D.c3d"  # 281 frames at 60 Hz, TRIAL 1..281, 8 eve
 
 
 def _same_trial(a: object, b: object) -> None:
-    from gaitfsr.mocap.trial import Trial
+    from gaitfsr.mocap.io.trial import Trial
 
     assert isinstance(a, Trial) and isinstance(b, Trial)
     assert a.n_frames == b.n_frames and a.rate_hz == b.rate_hz

@@ -1,12 +1,14 @@
 """A recorded trial as the pipeline sees it, SI units, lab axes as recorded.
 
-Millimetres exist only at the file boundary (``mocap/c3d.py``); here positions are metres.
+Millimetres exist only at the file boundary (``mocap/io/c3d.py``); here positions are metres.
 Arrays are time-first: ``(n_frames,)`` or ``(n_frames, 3)``. Missing marker samples are NaN.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,6 +18,16 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Metres per unit of ``POINT:UNITS`` (C3D User Guide, the POINT group; TRC Units).
+UNIT_TO_M: Mapping[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "m": 1.0}
+
+#: Plausible median distance of a body's markers from their centre (m). Outside it the
+#: markers' unit is almost certainly mislabelled (metres read as mm give ~0.0005 m).
+MARKER_RADIUS_RANGE_M = (0.01, 3.0)
+
+#: At most this many (evenly spaced) frames are used by :func:`check_marker_scale`.
+MARKER_SCALE_FRAMES = 200
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,3 +127,36 @@ def check_trial_file(path: str | os.PathLike[str]) -> None:
         raise InputError(f"{name}: no such file; check the path")
     if not p.is_file():
         raise InputError(f"{name}: not a regular file; give a C3D or TRC file")
+
+
+def check_marker_scale(path: str, markers: Mapping[str, FloatArray]) -> None:
+    """InputError when the markers' size is not a body's (a unit mix-up).
+
+    The body radius of a frame is the median distance of its labelled markers from their
+    median position (robust to a few stray markers); its median over frames must lie in
+    :data:`MARKER_RADIUS_RANGE_M`. Unlabelled trajectories (``*12``) are ignored.
+    """
+    named = [xyz for name, xyz in markers.items() if not name.startswith("*")]
+    if len(named) < 3:
+        return
+    step = max(1, named[0].shape[0] // MARKER_SCALE_FRAMES)
+    stack = np.stack([x[::step] for x in named], axis=1)  # (frames, m, 3), subsampled
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        centre = np.nanmedian(stack, axis=1, keepdims=True)
+        radius = np.nanmedian(np.linalg.norm(stack - centre, axis=2), axis=1)
+    radius = radius[np.isfinite(radius)]
+    if radius.size == 0:
+        return
+    median = float(np.median(radius))
+    low, high = MARKER_RADIUS_RANGE_M
+    if not low <= median <= high:
+        hint = (
+            "the markers look like metres labelled as mm"
+            if median < low
+            else "the markers look like mm labelled as metres"
+        )
+        raise InputError(
+            f"{path}: the markers' median distance from their centre is {median:.4g} m "
+            f"(a body gives [{low:g}, {high:g}] m): {hint}. Fix POINT:UNITS in the file"
+        )

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.c3d import read_trial
-from gaitfsr.mocap.trc import read_trc
+from gaitfsr.mocap.io.c3d import read_trial
+from gaitfsr.mocap.io.trc import read_trc
 
 
 def write_trc(path: Path, time_s: np.ndarray, markers: dict[str, np.ndarray], unit: str) -> None:

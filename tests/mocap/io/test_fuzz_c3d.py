@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError, InputWarning
-from gaitfsr.mocap.c3d import Backend, Isolation, check_c3d_structure, read_trial
-from gaitfsr.mocap.trial import Trial
+from gaitfsr.mocap.io.c3d import Backend, Isolation, check_c3d_structure, read_trial
+from gaitfsr.mocap.io.trial import Trial
 
 pytestmark = pytest.mark.realdata
 

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError, InputWarning
-from gaitfsr.mocap.trc import read_trc
+from gaitfsr.mocap.io.trc import read_trc
 
 N_MARKERS = 5
 N_ROWS = 30

@@ -41,8 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitfsr.errors import InputError, InputWarning
-from gaitfsr.mocap.c3d import UNIT_TO_M, check_marker_scale
-from gaitfsr.mocap.trial import Subject, Trial, check_trial_file
+from gaitfsr.mocap.io.trial import UNIT_TO_M, Subject, Trial, check_marker_scale, check_trial_file
 
 #: The first data row is line 6: five header lines (a blank one may follow them).
 _FIRST_DATA_LINE = 6
