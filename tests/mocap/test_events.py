@@ -12,7 +12,6 @@ from gaitfsr.errors import InputError
 from gaitfsr.mocap.events import (
     EventMethod,
     ForcePlateDetector,
-    bridge_gaps,
     contact_intervals,
     detect_events,
     heel_impact_times,
@@ -72,18 +71,6 @@ def test_heel_impact_is_where_the_descent_ends() -> None:
     height = height + 0.001 * np.sin(40 * t) * (t > t_land + 0.05)
     got = heel_impact_times(t, height, np.array([0.3]), 0.3)
     assert got[0] == pytest.approx(t_land, abs=0.004)  # resolution: two samples
-
-
-def test_bridge_gaps_fills_short_and_flags_long() -> None:
-    t = np.arange(0.0, 1.0, 0.01)
-    xyz = np.column_stack([t, 2 * t, np.ones_like(t)])
-    xyz[10:13] = np.nan  # 0.04 s span between neighbours: bridged
-    xyz[50:80] = np.nan  # 0.31 s: too long
-    filled, long_gap = bridge_gaps(t, xyz, 0.1)
-    np.testing.assert_allclose(filled[10:13, 0], t[10:13])
-    assert not long_gap[10:13].any() and long_gap[50:80].all()
-    with pytest.raises(InputError, match="NaN in every frame"):
-        bridge_gaps(t, np.full_like(xyz, np.nan), 0.1)
 
 
 def shifted(trial: Trial, velocity: np.ndarray) -> Trial:

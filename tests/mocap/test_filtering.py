@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.filtering import MAX_GAP_S, clean_markers, fill_gaps, lowpass, runs
+from gaitfsr.mocap.filtering import MAX_GAP_S, clean_markers, fill_gaps, lowpass, runs, smooth
 from gaitfsr.mocap.io.c3d import read_trial
 
 RATE = 100.0
@@ -90,3 +90,17 @@ def test_gappy_real_file_reports_its_long_gaps(shared_data: Path) -> None:
     assert invalid and all(iv.name == "LHEE" for iv in invalid)
     assert covered == pytest.approx(missing, abs=0.2)  # almost all of the 41 % is long gaps
     assert np.isnan(clean["LHEE"][:, 0]).sum() <= np.isnan(trial.markers["LHEE"][:, 0]).sum()
+
+
+def test_smooth_fills_short_gaps_and_flags_long_ones() -> None:
+    """The detectors' signal: short gaps filled, long ones joined and flagged."""
+    t = np.arange(0.0, 1.0, 0.01)
+    xyz = np.column_stack([t, 2 * t, np.ones_like(t)])
+    xyz[10:13] = np.nan  # 0.04 s span between neighbours: bridged
+    xyz[50:80] = np.nan  # 0.31 s: too long
+    filled, _ = fill_gaps(xyz, t, "M", max_gap_s=0.1)  # the fill step, before the filter
+    np.testing.assert_allclose(filled[10:13, 0], t[10:13])
+    _, long_gap = smooth(t, xyz, 100.0, max_gap_s=0.1)
+    assert not long_gap[10:13].any() and long_gap[50:80].all()
+    with pytest.raises(InputError, match="NaN in every frame"):
+        smooth(t, np.full_like(xyz, np.nan), 100.0, max_gap_s=0.1)

@@ -43,9 +43,9 @@ from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import butter, filtfilt, find_peaks
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.filtering import peak_indices, smooth
 from gaitfsr.mocap.io.trial import Event, ForcePlate, Trial
 
 FloatArray = npt.NDArray[np.float64]
@@ -197,13 +197,13 @@ def sagittal_axes(trial: Trial) -> SagittalAxes:
 class KinematicSettings:
     """Filter and search settings of the kinematic detectors.
 
-    - ``cutoff_hz``: zero-lag Butterworth (2nd order run forward and backward) low-pass
-      on the markers before differentiating; 6 Hz, the usual cutoff for walking marker
-      data (Winter 2009, residual analysis).
+    - ``cutoff_hz``: the zero-lag Butterworth low-pass of ``mocap/filtering.py`` on the
+      markers before differentiating; 6 Hz, the usual cutoff for walking marker data
+      (Winter 2009, residual analysis).
     - ``min_stride_s``: two events of one foot and type are at least this far apart (a
       stride lasts ~1 s; 0.5 s rejects double peaks).
-    - ``max_gap_s``: marker gaps up to this long are bridged linearly before filtering;
-      events in longer gaps are not reported.
+    - ``max_gap_s``: marker gaps up to this long are interpolated before filtering
+      (``filtering.fill_gaps``); events in longer gaps are not reported.
     - ``velocity_fraction``: the foot-velocity threshold as a fraction of the walking
       speed relative to the belt.
     - ``min_excursion_m``: heel and toe must range this far relative to the pelvis (a
@@ -222,53 +222,6 @@ class KinematicSettings:
 
 
 DEFAULT_KINEMATIC = KinematicSettings()
-
-
-def bridge_gaps(
-    time_s: FloatArray, xyz: FloatArray, max_gap_s: float, label: str = "a marker"
-) -> tuple[FloatArray, BoolArray]:
-    """Linearly fill NaN runs no longer than ``max_gap_s``; returns (filled, long-gap mask).
-
-    Leading and trailing NaN are held at the nearest sample but flagged as gaps.
-    The mask ``(n_frames,)`` is True where a sample lies in a gap longer than allowed.
-    """
-    out = np.array(xyz, dtype=float, copy=True)
-    bad = ~np.all(np.isfinite(out), axis=1)
-    if bad.all():
-        raise InputError(
-            f"{label} needed for event detection is NaN in every frame; fill it or map "
-            "another label with --markers FILE.toml, or use --method forceplate"
-        )
-    good = ~bad
-    for k in range(3):
-        out[:, k] = np.interp(time_s, time_s[good], out[good, k])
-    long_gap = np.zeros(bad.shape, dtype=bool)
-    if bad.any():
-        edges = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
-        starts, stops = np.where(edges == 1)[0], np.where(edges == -1)[0]
-        for a, b in zip(starts, stops, strict=True):
-            lo = time_s[a - 1] if a > 0 else -np.inf
-            hi = time_s[b] if b < time_s.size else np.inf
-            if hi - lo > max_gap_s:
-                long_gap[a:b] = True
-    return out, long_gap
-
-
-@functools.lru_cache(maxsize=32)
-def _butter2(normalized_cutoff: float) -> tuple[FloatArray, FloatArray]:
-    # designing the filter costs more than running it on a few seconds of markers, and
-    # the live path (gaitfsr live) filters short windows many times a second
-    b, a = butter(2, normalized_cutoff)
-    return np.asarray(b, dtype=float), np.asarray(a, dtype=float)
-
-
-def lowpass(xyz: FloatArray, rate_hz: float, cutoff_hz: float) -> FloatArray:
-    """Zero-lag Butterworth low-pass (2nd order, forward-backward) along time."""
-    if cutoff_hz >= 0.5 * rate_hz:
-        return xyz
-    b, a = _butter2(cutoff_hz / (0.5 * rate_hz))
-    padlen = min(3 * max(len(a), len(b)), xyz.shape[0] - 1)
-    return np.asarray(filtfilt(b, a, xyz, axis=0, padlen=padlen))
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -301,13 +254,10 @@ def _platform_poses(trial: Trial) -> tuple[FloatArray, FloatArray, int] | None:
     cluster = platform_cluster(trial)
     if cluster is None:
         return None
+    s = DEFAULT_KINEMATIC
     cluster = np.stack(
         [
-            lowpass(
-                bridge_gaps(trial.time_s, cluster[:, j], DEFAULT_KINEMATIC.max_gap_s)[0],
-                trial.rate_hz,
-                DEFAULT_KINEMATIC.cutoff_hz,
-            )
+            smooth(trial.time_s, cluster[:, j], trial.rate_hz, s.cutoff_hz, s.max_gap_s)[0]
             for j in range(cluster.shape[1])
         ],
         axis=1,
@@ -349,15 +299,15 @@ def side_kinematics(
     }
     names = {"heel": labels.heel, "toe": labels.toe, "pelvis": "sacrum/pelvis"}
     gaps = np.zeros(t.shape, dtype=bool)
-    filled = {}
+    lab = {}
     for name, xyz in raw.items():
         label = f"{trial.path}: the {side} {name} marker ({names[name]})"
         if name == "pelvis":
             label = f"{trial.path}: the pelvis reference ({names[name]} markers)"
-        arr, gap = bridge_gaps(t, xyz, settings.max_gap_s, label)
+        lab[name], gap = smooth(
+            t, xyz, trial.rate_hz, settings.cutoff_hz, settings.max_gap_s, label
+        )
         gaps |= gap
-        filled[name] = arr
-    lab = {k: lowpass(v, trial.rate_hz, settings.cutoff_hz) for k, v in filled.items()}
     local = to_platform_frame(trial, lab)
     fwd, up = axes.forward, axes.up
     # fore-aft relative to the pelvis in the lab (the pelvis is not on the platform);
@@ -395,7 +345,7 @@ def _peak_times(
     dt = float(np.median(np.diff(time_s)))
     if not np.ptp(signal) >= min_prominence:  # no excursion: no walking (or all NaN)
         return np.zeros(0), np.zeros(0, dtype=np.intp)
-    idx, _ = find_peaks(signal, distance=max(1, round(min_interval_s / dt)))
+    idx = peak_indices(signal, round(min_interval_s / dt))
     idx = idx[(idx > 0) & (idx < signal.size - 1)]
     if idx.size == 0:
         return np.zeros(0), idx

@@ -12,20 +12,30 @@
   residual analysis gives for walking marker trajectories (Winter 2009, §3.4.4). The
   filter runs over each contiguous valid run separately; runs too short for the filter's
   padding are left unfiltered and reported.
+- **Long gaps in derived signals**: detectors that differentiate or search for peaks
+  (events, steps) need a signal defined everywhere; :func:`smooth` joins what is still
+  missing after the two steps above by straight lines and returns a mask of those
+  samples, so that the caller drops whatever falls there.
+
+This module is the package's one door to ``scipy.signal`` (filters, peaks, spectra), so
+that every path through a trial filters it the same way.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, filtfilt
+from scipy.signal import butter, filtfilt, find_peaks, welch
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.io.trial import Trial
 
 FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
 
 #: Longest gap (s) that is interpolated (Howarth & Callaghan 2010).
 MAX_GAP_S = 0.1
@@ -112,6 +122,14 @@ def fill_gaps(
     return out.reshape(arr.shape), invalid
 
 
+@functools.lru_cache(maxsize=32)
+def _butterworth(order: int, normalized_cutoff: float) -> tuple[FloatArray, FloatArray]:
+    # designing the filter costs more than running it on a few seconds of markers, and
+    # the live path (gaitfsr live) filters short windows many times a second
+    b, a = butter(order, normalized_cutoff)
+    return np.asarray(b, dtype=float), np.asarray(a, dtype=float)
+
+
 def lowpass(
     x: FloatArray,
     rate_hz: float,
@@ -130,7 +148,7 @@ def lowpass(
         )
     arr = np.asarray(x, dtype=float)
     two_d = arr.reshape(arr.shape[0], -1)
-    b, a = butter(order, cutoff_hz / (rate_hz / 2.0))
+    b, a = _butterworth(order, cutoff_hz / (rate_hz / 2.0))
     pad = 3 * max(len(a), len(b))
     out = two_d.copy()
     finite = np.isfinite(two_d).all(axis=1)
@@ -156,3 +174,64 @@ def clean_markers(
         out[name] = lowpass(filled, rate_hz, cutoff_hz)
         invalid.extend(bad)
     return out, invalid
+
+
+def clean_trial(
+    trial: Trial, cutoff_hz: float = CUTOFF_HZ, max_gap_s: float = MAX_GAP_S
+) -> tuple[Trial, list[InvalidInterval]]:
+    """The trial with every marker cleaned by :func:`clean_markers`, and the long gaps."""
+    clean, invalid = clean_markers(trial.markers, trial.time_s, trial.rate_hz, cutoff_hz, max_gap_s)
+    return replace(trial, markers=clean), invalid
+
+
+def bridge(time_s: FloatArray, xyz: FloatArray, label: str) -> tuple[FloatArray, BoolArray]:
+    """Join the samples still missing (NaN) by straight lines, held at the trial's edges.
+
+    Returns (joined, missing): ``missing`` ``(n,)`` is True where a sample was joined, so
+    that derivatives and peak searches can run across the run and the caller can drop
+    what falls inside it. ``label`` names the signal in the InputError raised when it is
+    missing in every frame.
+    """
+    out = np.array(xyz, dtype=float, copy=True)
+    two_d = out.reshape(out.shape[0], -1)
+    missing = ~np.isfinite(two_d).all(axis=1)
+    if missing.all():
+        raise InputError(
+            f"{label} is NaN in every frame; fill it or map another label with --markers FILE.toml"
+        )
+    if missing.any():
+        good = ~missing
+        for k in range(two_d.shape[1]):
+            two_d[:, k] = np.interp(time_s, time_s[good], two_d[good, k])
+    return two_d.reshape(out.shape), missing
+
+
+def smooth(
+    time_s: FloatArray,
+    xyz: FloatArray,
+    rate_hz: float,
+    cutoff_hz: float = CUTOFF_HZ,
+    max_gap_s: float = MAX_GAP_S,
+    label: str = "a marker",
+) -> tuple[FloatArray, BoolArray]:
+    """One signal for a detector: :func:`fill_gaps`, :func:`lowpass`, then :func:`bridge`.
+
+    Returns (signal, long_gap): ``long_gap`` ``(n,)`` is True in the gaps that were not
+    interpolated (longer than ``max_gap_s``, or at the trial's edges).
+    """
+    filled, _ = fill_gaps(xyz, time_s, label, max_gap_s)
+    return bridge(time_s, lowpass(filled, rate_hz, cutoff_hz), label)
+
+
+def peak_indices(signal: FloatArray, min_distance: int) -> npt.NDArray[np.intp]:
+    """Indices of the local maxima of ``signal`` at least ``min_distance`` samples apart."""
+    idx, _ = find_peaks(signal, distance=max(1, int(min_distance)))
+    return np.asarray(idx, dtype=np.intp)
+
+
+def welch_spectrum(
+    signal: FloatArray, rate_hz: float, segment: int, nfft: int
+) -> tuple[FloatArray, FloatArray]:
+    """Welch power spectrum (Hann segments of ``segment`` samples, linear detrend)."""
+    freqs, power = welch(signal, fs=rate_hz, nperseg=segment, nfft=nfft, detrend="linear")
+    return np.asarray(freqs, dtype=float), np.asarray(power, dtype=float)

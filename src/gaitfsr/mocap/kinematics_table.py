@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import csv
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import ComEstimate, ComMethod, estimate_com
-from gaitfsr.mocap.filtering import CUTOFF_HZ, MAX_GAP_S, InvalidInterval, clean_markers
+from gaitfsr.mocap.filtering import CUTOFF_HZ, MAX_GAP_S, InvalidInterval, clean_trial
 from gaitfsr.mocap.frames import Progression, detect_progression, platform_motion
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset
@@ -107,8 +107,7 @@ def kinematics_table(
     """Build the per-frame table of a trial (module docstring). Needs the subject's height
     for the COM proxy (``trial.subject``)."""
     ms = markerset if markerset is not None else detect_preset(trial)
-    clean, invalid = clean_markers(trial.markers, trial.time_s, trial.rate_hz, cutoff_hz, max_gap_s)
-    tc = replace(trial, markers=clean)
+    tc, invalid = clean_trial(trial, cutoff_hz, max_gap_s)
     prog = detect_progression(tc, ms)
     com = estimate_com(tc, ms, prog, com_method)
     feet = (foot_points(tc, ms, "left"), foot_points(tc, ms, "right"))

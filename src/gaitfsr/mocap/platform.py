@@ -21,9 +21,9 @@ from enum import Enum
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import welch
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.filtering import welch_spectrum
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
@@ -201,11 +201,12 @@ def dominant_sinusoid(time_s: FloatArray, signal: FloatArray) -> SpectralPeak:
     n = yc.size
     nfft = max((1 << math.ceil(math.log2(n))) * 4, 256)
     if n >= 512:
-        freqs, power = welch(yc, fs=fs, nperseg=n // 2, nfft=2 * nfft, detrend="linear")
+        freqs, power = welch_spectrum(yc, fs, n // 2, 2 * nfft)
     else:
         win = np.hanning(n)
         spec = np.abs(np.fft.rfft(yc * win, nfft)) ** 2
-        freqs, power = np.fft.rfftfreq(nfft, dt), spec
+        freqs = np.asarray(np.fft.rfftfreq(nfft, dt), dtype=np.float64)
+        power = np.asarray(spec, dtype=np.float64)
     k = int(np.argmax(power[1:])) + 1
     f = float(freqs[k])
     if 1 <= k < power.size - 1 and np.all(power[k - 1 : k + 2] > 0):

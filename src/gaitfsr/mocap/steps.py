@@ -34,12 +34,11 @@ from gaitfsr.mocap.events import (
     HEEL_STRIKE,
     TOE_OFF,
     EventMethod,
-    bridge_gaps,
     detect_events,
-    lowpass,
     platform_cluster,
     sagittal_axes,
 )
+from gaitfsr.mocap.filtering import bridge, clean_trial, smooth
 from gaitfsr.mocap.frames import detect_progression
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import (
@@ -105,8 +104,7 @@ class TrialKinematics:
 
 
 def _filled(trial: Trial, xyz: FloatArray, opts: StepOptions) -> tuple[FloatArray, BoolArray]:
-    arr, gap = bridge_gaps(trial.time_s, xyz, opts.max_gap_s)
-    return lowpass(arr, trial.rate_hz, opts.cutoff_hz), gap
+    return smooth(trial.time_s, xyz, trial.rate_hz, opts.cutoff_hz, opts.max_gap_s)
 
 
 def _markerset(trial: Trial) -> MarkerSet:
@@ -176,9 +174,11 @@ def trial_kinematics(
             )
         heel[side], toe[side] = h, tp
         lengths.append(float(np.median(np.linalg.norm(tp - h, axis=1))))
-    com_est = estimate_com(trial, mset, detect_progression(trial, mset))
+    # the COM of the cleaned markers, as the kinematics table computes it
+    clean, _ = clean_trial(trial, options.cutoff_hz, options.max_gap_s)
+    com_est = estimate_com(clean, mset, detect_progression(clean, mset))
     com_method = f"{com_est.method.value} ({com_est.source})"
-    com, g = _filled(trial, com_est.position_m, options)
+    com, g = bridge(trial.time_s, com_est.position_m, f"{trial.path}: the COM")
     gap |= g
     if foot_length_m is not None:
         fl, fl_source = require_finite_positive("foot_length_m", foot_length_m, "m"), "user"
