@@ -517,8 +517,8 @@ def _has_gait_events(trial: Trial) -> bool:
 
 def platform_record(trial: Trial) -> PlatformRecord:
     """Whole-trial perturbation from the platform markers (``mocap/platform.py``)."""
-    from gaitfsr.mocap.events import platform_cluster, sagittal_axes
-    from gaitfsr.mocap.platform import characterize, platform_motion
+    from gaitfsr.mocap.frames import sagittal_axes
+    from gaitfsr.mocap.platform import characterize, platform_cluster, platform_motion
 
     cluster = platform_cluster(trial)
     if cluster is None:

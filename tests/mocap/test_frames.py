@@ -1,4 +1,4 @@
-"""Direction of progression, vertical and platform pose; on the real files and rotated."""
+"""Direction of progression and vertical; on the real files and rotated."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gaitfsr.errors import InputError
-from gaitfsr.mocap.frames import Locomotion, detect_progression, platform_motion
+from gaitfsr.mocap.frames import Locomotion, detect_progression
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Trial
-from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES
+from gaitfsr.mocap.markersets import PLUG_IN_GAIT
 
 # (file, expected forward lab axis, locomotion) read off each file's own geometry
 EXPECTED = [
@@ -83,34 +83,3 @@ def test_no_walking_and_all_nan_marker(treadmill: Trial) -> None:
     only_lasi["LASI"] = np.full_like(only_lasi["LASI"], np.nan)
     with pytest.raises(InputError, match="'LASI' is missing"):
         detect_progression(replace(treadmill, markers=only_lasi), PLUG_IN_GAIT)
-
-
-def test_platform_vertical_and_pitch_recovered(rng: np.random.Generator) -> None:
-    n, rate = 400, 100.0
-    t = np.arange(n) / rate
-    z = 0.05 * np.sin(2 * np.pi * 1.0 * t)
-    pitch = np.radians(3.0) * np.sin(2 * np.pi * 0.5 * t)
-    corners = np.array([[0.8, 0.4, 0.0], [0.8, -0.4, 0.0], [-0.8, -0.4, 0.0], [-0.8, 0.4, 0.0]])
-    # walking along +x, up +z: nose-up pitch is a rotation about -y (lateral = x cross z)
-    markers = {}
-    for k, c in enumerate(corners):
-        rot = Rotation.from_rotvec(np.outer(-pitch, [0.0, 1.0, 0.0])).as_matrix()
-        markers[f"PLT{k + 1}"] = np.einsum("nij,j->ni", rot, c) + np.column_stack(
-            [np.zeros(n), np.zeros(n), 0.1 + z]
-        )
-    markers["PLT2"][::7] = np.nan  # one marker of four missing now and then
-    trial = Trial(path="plat.c3d", time_s=t, markers=markers, rate_hz=rate)
-    from gaitfsr.mocap.frames import Progression
-
-    prog = Progression(
-        forward=np.array([1.0, 0, 0]),
-        up=np.array([0, 0, 1.0]),
-        lateral=np.array([0, -1.0, 0]),
-        locomotion=Locomotion.TREADMILL,
-        speed_m_s=1.0,
-        method="given",
-    )
-    motion = platform_motion(trial, THESIS_PLATES, prog)
-    assert motion is not None and motion.valid.all()
-    np.testing.assert_allclose(motion.vertical_m, 0.1 + z, atol=1e-9)
-    np.testing.assert_allclose(motion.pitch_rad, pitch, atol=1e-9)

@@ -8,14 +8,19 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 from gaitfsr.errors import InputError
+from gaitfsr.mocap.frames import Locomotion, Progression
+from gaitfsr.mocap.io.trial import Trial
+from gaitfsr.mocap.markersets import THESIS_PLATES
 from gaitfsr.mocap.platform import (
+    MotionReference,
     PlatformMotion,
     characterize,
     dominant_sinusoid,
     platform_motion,
-    rigid_poses,
+    trial_platform_motion,
     windowed_conditions,
 )
 from gaitfsr.model.perturbation import PerturbationKind
@@ -44,22 +49,6 @@ def test_three_period_window_with_noise_and_a_weaker_second_tone(
     peak = dominant_sinusoid(t, y)
     assert peak.frequency_hz == pytest.approx(1.3, rel=0.03)
     assert peak.amplitude == pytest.approx(0.02, rel=0.05)
-
-
-def test_rigid_poses_recover_a_known_rotation_with_one_marker_missing(
-    rng: np.random.Generator,
-) -> None:
-    ref = rng.normal(size=(4, 3))
-    angle = 0.3
-    r = np.array(
-        [[math.cos(angle), -math.sin(angle), 0], [math.sin(angle), math.cos(angle), 0], [0, 0, 1]]
-    )
-    moved = (ref - ref.mean(0)) @ r.T + ref.mean(0) + np.array([0.1, 0.2, 0.3])
-    clusters = np.stack([ref, moved])
-    clusters[1, 2] = np.nan
-    rot, origin = rigid_poses(clusters)
-    np.testing.assert_allclose(rot[1], r, atol=1e-12)
-    np.testing.assert_allclose(origin[1], ref.mean(0) + np.array([0.1, 0.2, 0.3]), atol=1e-12)
 
 
 def test_platform_motion_pitch_sign_and_vertical() -> None:
@@ -118,17 +107,10 @@ def test_trial_condition_from_a_synthetic_file_and_without_a_platform() -> None:
     assert trial_condition(bare).kind is PerturbationKind.NONE
 
 
-def test_one_platform_motion_type_serves_frames_and_characterization() -> None:
-    """frames.platform_motion (lab reference) and platform.platform_motion (first-pose
-    reference) give the same type; characterization reads either and finds the same
-    condition (the offset between the references is a constant)."""
-    from gaitfsr.mocap import frames
-    from gaitfsr.mocap.frames import Locomotion, Progression
-    from gaitfsr.mocap.io.trial import Trial
-    from gaitfsr.mocap.markersets import THESIS_PLATES
-    from gaitfsr.mocap.platform import MotionReference
-
-    assert frames.PlatformMotion is PlatformMotion
+def test_one_platform_motion_serves_the_lab_and_first_pose_references() -> None:
+    """platform_motion with the lab reference (the kinematics table's) and the first-pose
+    reference (characterization's) gives the same type; characterization reads either and
+    finds the same condition (the offset between the references is a constant)."""
     t = np.arange(0.0, 6.0, 0.01)
     lift = 0.02 * np.sin(2 * math.pi * 1.5 * t)
     corners = np.array([[0.5, 1.0, 0.0], [-0.5, 1.0, 0.0], [-0.5, -1.0, 0.0], [0.5, -1.0, 0.0]])
@@ -139,7 +121,7 @@ def test_one_platform_motion_type_serves_frames_and_characterization() -> None:
     )
     forward, up = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0])
     prog = Progression(forward, up, np.cross(forward, up), Locomotion.TREADMILL, 1.0, "given")
-    lab = frames.platform_motion(trial, THESIS_PLATES, prog)
+    lab = trial_platform_motion(trial, THESIS_PLATES, prog, MotionReference.LAB)
     rel = platform_motion(t, cluster, forward, up)
     assert lab is not None and isinstance(lab, PlatformMotion)
     assert lab.reference is MotionReference.LAB and rel.reference is MotionReference.FIRST_POSE
@@ -150,3 +132,32 @@ def test_one_platform_motion_type_serves_frames_and_characterization() -> None:
     assert a.kind is b.kind is PerturbationKind.VERTICAL
     assert a.frequency_hz == pytest.approx(1.5, rel=1e-3)
     assert a.amplitude_m == pytest.approx(b.amplitude_m, rel=1e-9)
+
+
+def test_platform_vertical_and_pitch_recovered(rng: np.random.Generator) -> None:
+    n, rate = 400, 100.0
+    t = np.arange(n) / rate
+    z = 0.05 * np.sin(2 * np.pi * 1.0 * t)
+    pitch = np.radians(3.0) * np.sin(2 * np.pi * 0.5 * t)
+    corners = np.array([[0.8, 0.4, 0.0], [0.8, -0.4, 0.0], [-0.8, -0.4, 0.0], [-0.8, 0.4, 0.0]])
+    # walking along +x, up +z: nose-up pitch is a rotation about -y (lateral = x cross z)
+    markers = {}
+    for k, c in enumerate(corners):
+        rot = Rotation.from_rotvec(np.outer(-pitch, [0.0, 1.0, 0.0])).as_matrix()
+        markers[f"PLT{k + 1}"] = np.einsum("nij,j->ni", rot, c) + np.column_stack(
+            [np.zeros(n), np.zeros(n), 0.1 + z]
+        )
+    markers["PLT2"][::7] = np.nan  # one marker of four missing now and then
+    trial = Trial(path="plat.c3d", time_s=t, markers=markers, rate_hz=rate)
+    prog = Progression(
+        forward=np.array([1.0, 0, 0]),
+        up=np.array([0, 0, 1.0]),
+        lateral=np.array([0, -1.0, 0]),
+        locomotion=Locomotion.TREADMILL,
+        speed_m_s=1.0,
+        method="given",
+    )
+    motion = trial_platform_motion(trial, THESIS_PLATES, prog, MotionReference.LAB)
+    assert motion is not None and motion.valid.all()
+    np.testing.assert_allclose(motion.vertical_m, 0.1 + z, atol=1e-9)
+    np.testing.assert_allclose(motion.pitch_rad, pitch, atol=1e-9)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -144,3 +145,20 @@ def test_plate_toe_from_calibration_marker_and_from_foot_length() -> None:
     np.testing.assert_allclose(np.linalg.norm(fl.toe_m - fl.heel_m, axis=1), 0.25, atol=1e-9)
     with pytest.raises(InputError, match="calibration marker"):
         foot_points(no_calib, THESIS_PLATES, "left")
+
+
+def test_cluster_poses_recover_a_known_rotation_with_one_marker_missing(
+    rng: np.random.Generator,
+) -> None:
+    ref = rng.normal(size=(4, 3))
+    angle = 0.3
+    r = np.array(
+        [[math.cos(angle), -math.sin(angle), 0], [math.sin(angle), math.cos(angle), 0], [0, 0, 1]]
+    )
+    moved = (ref - ref.mean(0)) @ r.T + ref.mean(0) + np.array([0.1, 0.2, 0.3])
+    clusters = np.stack([ref, moved])
+    clusters[1, 2] = np.nan
+    poses = cluster_frames(clusters)  # the platform's poses (platform.py)
+    rot, origin = poses.rotation_lab_local, poses.origin_m
+    np.testing.assert_allclose(rot[1], r, atol=1e-12)
+    np.testing.assert_allclose(origin[1], ref.mean(0) + np.array([0.1, 0.2, 0.3]), atol=1e-12)

@@ -37,9 +37,9 @@ from gaitfsr.live.lsl import (
     warn,
 )
 from gaitfsr.live.page import LivePage, LiveState
-from gaitfsr.mocap.events import PLATFORM_LABELS
 from gaitfsr.mocap.io.trial import Subject, Trial
 from gaitfsr.mocap.markersets import load_markerset
+from gaitfsr.mocap.platform import PLATFORM_LABELS
 from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.perturbation import PerturbationKind

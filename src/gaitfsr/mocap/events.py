@@ -46,7 +46,10 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import peak_indices, smooth
+from gaitfsr.mocap.frames import sagittal_axes
 from gaitfsr.mocap.io.trial import Event, ForcePlate, Trial
+from gaitfsr.mocap.platform import platform_cluster
+from gaitfsr.mocap.rigid import cluster_frames
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -96,7 +99,6 @@ PELVIS_LABEL_SETS: tuple[tuple[str, ...], ...] = (
     ("LPSIS", "RPSIS"),
     ("SAC1", "SAC2", "SAC3", "SAC4"),
 )
-PLATFORM_LABELS = ("PLT1", "PLT2", "PLT3", "PLT4")
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,34 +162,6 @@ def pelvis_point(trial: Trial) -> FloatArray:
             "kinematic event detection needs one, or use --method forceplate"
         )
     return point
-
-
-def platform_cluster(trial: Trial) -> FloatArray | None:
-    """Platform markers ``(n_frames, 4, 3)`` when the trial has them, else None."""
-    if all(n in trial.markers for n in PLATFORM_LABELS):
-        return np.stack([trial.markers[n] for n in PLATFORM_LABELS], axis=1)
-    return None
-
-
-@dataclass(frozen=True, slots=True)
-class SagittalAxes:
-    """Lab unit vectors: ``forward`` (walking direction), ``up``; both ``(3,)``."""
-
-    forward: FloatArray
-    up: FloatArray
-
-
-@functools.lru_cache(maxsize=8)
-def sagittal_axes(trial: Trial) -> SagittalAxes:
-    """Vertical and walking direction from the markers, never from the file's axes.
-
-    Delegates to :func:`gaitfsr.mocap.frames.detect_progression` (pelvis displacement
-    overground, against the belt on a treadmill); cached per trial.
-    """
-    from gaitfsr.mocap.frames import detect_progression
-
-    progression = detect_progression(trial)
-    return SagittalAxes(progression.forward, progression.up)
 
 
 # --------------------------------------------------------------------------- signals
@@ -262,9 +236,8 @@ def _platform_poses(trial: Trial) -> tuple[FloatArray, FloatArray, int] | None:
         ],
         axis=1,
     )
-    from gaitfsr.mocap.platform import rigid_poses
-
-    rot, origin = rigid_poses(cluster)
+    poses = cluster_frames(cluster, name=f"{trial.path}: platform markers")
+    rot, origin = poses.rotation_lab_local, poses.origin_m
     first = int(np.argmax(np.all(np.isfinite(origin), axis=1)))
     rel = np.einsum("fij,kj->fik", rot, rot[first])
     return rel, origin, first

@@ -16,13 +16,13 @@ Nothing here assumes the file's axes (they differ between the shared recordings)
   :data:`STANCE_HEIGHT_BAND_M` of their lowest), i.e. in stance on the belt; the direction
   of progression is against it when it agrees with the body's facing (within ~37 deg),
   else the facing is used.
-- **Platform**: a rigid fit of the platform markers (rigid.py) gives its pose; its
-  vertical position is the markers' fitted centroid along the vertical, its pitch the
-  sagittal tilt of its plane normal (nose-up positive).
+
+The platform's pose and motion are platform.py's (on top of these frames).
 """
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass
 from enum import Enum
@@ -33,8 +33,6 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset, pick, pick_group
-from gaitfsr.mocap.platform import MotionReference, PlatformMotion
-from gaitfsr.mocap.rigid import cluster_frames
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -262,29 +260,20 @@ def _belt_velocity(
     return out
 
 
-def platform_motion(
-    trial: Trial, markerset: MarkerSet, progression: Progression
-) -> PlatformMotion | None:
-    """The platform's vertical position and pitch in the lab (None when it has no
-    markers): a :class:`~gaitfsr.mocap.platform.PlatformMotion` with ``reference`` LAB
-    (centroid height along ``progression.up``, plane tilt from the lab horizontal)."""
-    names = tuple(n for n in markerset.platform if n in trial.markers)
-    if len(names) < 3:
-        return None
-    stack = np.stack([trial.markers[n] for n in names], axis=1)
-    frames = cluster_frames(stack, name=f"{trial.path}: platform markers")
-    ref = frames.reference_local_m
-    _, _, vt = np.linalg.svd(ref - ref.mean(axis=0))
-    normal_local = vt[2]
-    normal = np.einsum("nij,j->ni", frames.rotation_lab_local, normal_local)
-    sign = float(np.sign(np.nanmedian(normal @ progression.up)))
-    normal = normal * (sign if sign != 0.0 else 1.0)
-    pitch = np.arctan2(-(normal @ progression.forward), normal @ progression.up)
-    centre = frames.to_lab(ref.mean(axis=0))
-    return PlatformMotion(
-        time_s=np.asarray(trial.time_s, dtype=float),
-        vertical_m=progression.vertical(centre),
-        pitch_rad=pitch,
-        markers=names,
-        reference=MotionReference.LAB,
-    )
+@dataclass(frozen=True, slots=True)
+class SagittalAxes:
+    """Lab unit vectors: ``forward`` (walking direction), ``up``; both ``(3,)``."""
+
+    forward: FloatArray
+    up: FloatArray
+
+
+@functools.lru_cache(maxsize=8)
+def sagittal_axes(trial: Trial) -> SagittalAxes:
+    """Vertical and walking direction from the markers, never from the file's axes.
+
+    :func:`detect_progression` with the trial's preset (pelvis displacement overground,
+    against the belt on a treadmill); cached per trial.
+    """
+    progression = detect_progression(trial)
+    return SagittalAxes(progression.forward, progression.up)

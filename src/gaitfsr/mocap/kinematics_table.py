@@ -3,7 +3,8 @@
 Pipeline: markers -> short gaps filled, long gaps reported, 6 Hz zero-lag low-pass
 (filtering.py) -> vertical and direction of progression (frames.py) -> COM (com.py:
 segmental where the full body is marked, else the proxy) -> heel and toe points
-(rigid.foot_points) -> platform height and pitch when platform markers exist.
+(rigid.foot_points) -> platform height and pitch when platform markers exist (platform.py,
+lab reference).
 
 Columns (metres, m/s, radians; ``x`` along the direction of progression, ``y`` up, both
 from the lab origin; velocities are time derivatives of the filtered positions):
@@ -32,9 +33,10 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import ComEstimate, ComMethod, estimate_com
 from gaitfsr.mocap.filtering import CUTOFF_HZ, MAX_GAP_S, InvalidInterval, clean_trial
-from gaitfsr.mocap.frames import Progression, detect_progression, platform_motion
+from gaitfsr.mocap.frames import Progression, detect_progression
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset
+from gaitfsr.mocap.platform import MotionReference, trial_platform_motion
 from gaitfsr.mocap.rigid import FootPoints, foot_points
 
 FloatArray = npt.NDArray[np.float64]
@@ -136,7 +138,7 @@ def kinematics_table(
         cols[f"{f.side}_heel_y_m"] = prog.vertical(f.heel_m)
         cols[f"{f.side}_toe_x_m"] = prog.along(f.toe_m)
         cols[f"{f.side}_toe_y_m"] = prog.vertical(f.toe_m)
-    plat = platform_motion(tc, ms, prog)
+    plat = trial_platform_motion(tc, ms, prog, MotionReference.LAB)
     if plat is not None:
         cols["platform_y_m"] = plat.vertical_m
         cols["platform_pitch_rad"] = plat.pitch_rad

@@ -5,9 +5,10 @@ sagittal pitch define the perturbation the FSR tables are indexed by: a kind (ve
 rotation), a dominant frequency f and an amplitude A (Table 2, Eq. 3.6; metres for
 vertical, radians for pitch).
 
-Pipeline: platform markers -> rigid pose relative to the first frame (least squares,
-Söderkvist & Wedin 1993) -> vertical displacement (m) and pitch about the lateral axis
-(rad, counter-clockwise positive seen from the right: the front rises) -> spectrum
+Pipeline: platform markers -> rigid pose (rigid.py: least squares, Söderkvist & Wedin
+1993) -> vertical displacement (m) and pitch about the lateral axis (rad,
+counter-clockwise positive seen from the right: the front rises), relative to the first
+pose or to the lab (:class:`MotionReference`) -> spectrum
 (Welch, or a Hann-windowed FFT on short windows) with a parabolic-interpolated peak ->
 amplitude by a least-squares sinusoid fit at that frequency -> ``PerturbationCondition``.
 """
@@ -24,7 +25,10 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import welch_spectrum
+from gaitfsr.mocap.frames import Progression, sagittal_axes
 from gaitfsr.mocap.io.trial import Trial
+from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
+from gaitfsr.mocap.rigid import MIN_MARKERS, cluster_frames
 from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
 
@@ -60,10 +64,9 @@ class MotionReference(Enum):
     """What a :class:`PlatformMotion`'s numbers are measured from.
 
     ``FIRST_POSE``: displacement along the vertical and pitch relative to the platform's
-    first pose (:func:`platform_motion`; what characterization needs). ``LAB``: the
-    markers' fitted centroid height along the lab vertical and the tilt of the
-    platform's plane from the lab horizontal (:func:`gaitfsr.mocap.frames.platform_motion`;
-    what the kinematics table writes).
+    first pose (what characterization reads). ``LAB``: the markers' fitted centroid
+    height along the lab vertical and the tilt of the platform's plane from the lab
+    horizontal (what the kinematics table writes). :func:`platform_motion` gives either.
     """
 
     FIRST_POSE = "first-pose"
@@ -74,10 +77,10 @@ class MotionReference(Enum):
 class PlatformMotion:
     """Platform vertical position (m) and pitch (rad, nose-up positive) over time.
 
-    The one platform-motion type of the package (``mocap/frames.py`` builds it too).
-    Arrays ``(n_frames,)`` sharing ``time_s``; NaN where fewer than three markers were
-    seen. ``reference`` says what the values are relative to; ``markers`` names the
-    platform markers used (empty when built from an array).
+    The one platform-motion type of the package. Arrays ``(n_frames,)`` sharing
+    ``time_s``; NaN where fewer than three markers were seen. ``reference`` says what the
+    values are relative to; ``markers`` names the platform markers used (empty when
+    built from an array).
     """
 
     time_s: FloatArray
@@ -102,51 +105,24 @@ class SpectralPeak:
     offset: float
 
 
-def rigid_poses(
-    clusters: FloatArray, reference: FloatArray | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Least-squares rigid poses of a marker cluster (Söderkvist & Wedin 1993).
+#: The platform labels read when no marker set is given: the thesis plates' (§4.3.2).
+PLATFORM_LABELS = THESIS_PLATES.platform
 
-    ``clusters``: ``(n_frames, n_markers, 3)``, NaN for missing markers (a frame needs
-    three). ``reference``: ``(n_markers, 3)`` the cluster at rest (default: the first
-    frame with every marker). Returns ``R (n, 3, 3)`` and ``o (n, 3)`` with
-    ``p(t) = R(t) @ (p_ref - c_ref) + o(t)``, ``o`` the cluster centroid; NaN when
-    fewer than three markers are present.
-    """
-    n = clusters.shape[0]
-    if reference is None:
-        full = np.where(np.all(np.isfinite(clusters), axis=(1, 2)))[0]
-        if full.size == 0:
-            raise InputError(
-                "rigid cluster: no frame has every marker; give a reference pose or fill gaps"
-            )
-        reference = clusters[full[0]]
-    rot = np.full((n, 3, 3), np.nan)
-    origin = np.full((n, 3), np.nan)
-    seen = np.all(np.isfinite(clusters), axis=2)
-    for pattern in {tuple(row) for row in seen}:
-        mask = np.asarray(pattern, dtype=bool)
-        if mask.sum() < 3:
-            continue
-        frames = np.where(np.all(seen == mask, axis=1))[0]
-        ref = reference[mask]
-        ref_c = ref.mean(axis=0)
-        cur = clusters[np.ix_(frames, np.where(mask)[0])]
-        cur_c = cur.mean(axis=1)
-        h = np.einsum("mi,fmj->fij", ref - ref_c, cur - cur_c[:, None, :])
-        u, _, vt = np.linalg.svd(h)
-        v = vt.transpose(0, 2, 1)
-        d = np.sign(np.linalg.det(v @ u.transpose(0, 2, 1)))
-        corr = np.zeros((frames.size, 3, 3))
-        corr[:, 0, 0] = 1.0
-        corr[:, 1, 1] = 1.0
-        corr[:, 2, 2] = d
-        r = np.einsum("fji,fjk,flk->fil", vt, corr, u)
-        rot[frames] = r
-        # centroid of the full reference, mapped through this frame's pose
-        full_c = reference.mean(axis=0)
-        origin[frames] = cur_c + np.einsum("fij,j->fi", r, full_c - ref_c)
-    return rot, origin
+
+def platform_markers(trial: Trial, markerset: MarkerSet | None = None) -> tuple[str, ...]:
+    """The platform labels of ``markerset`` (default: the thesis plates' ``PLT1``-``PLT4``)
+    that the trial has; empty when fewer than the three that fix a pose."""
+    labels = markerset.platform if markerset is not None else PLATFORM_LABELS
+    names = tuple(n for n in labels if n in trial.markers)
+    return names if len(names) >= MIN_MARKERS else ()
+
+
+def platform_cluster(trial: Trial, markerset: MarkerSet | None = None) -> FloatArray | None:
+    """Platform markers ``(n_frames, m, 3)`` (:func:`platform_markers`), else None."""
+    names = platform_markers(trial, markerset)
+    if not names:
+        return None
+    return np.stack([trial.markers[n] for n in names], axis=1)
 
 
 def platform_motion(
@@ -154,27 +130,42 @@ def platform_motion(
     clusters: FloatArray,
     forward: FloatArray,
     up: FloatArray,
+    reference: MotionReference = MotionReference.FIRST_POSE,
+    markers: tuple[str, ...] = (),
 ) -> PlatformMotion:
-    """Vertical displacement and pitch of the platform from its markers.
+    """Vertical position and pitch of the platform from its markers' rigid poses.
 
     ``clusters``: ``(n_frames, n_markers >= 3, 3)`` in metres; ``forward`` and ``up``
     unit vectors of the lab (walking direction, vertical). Pitch is the rotation about
     the lateral axis, counter-clockwise positive when the platform's front rises
-    (architecture: x forward, y up).
+    (architecture: x forward, y up). ``reference`` (:class:`MotionReference`):
+    ``FIRST_POSE`` gives the displacement and rotation since the first pose; ``LAB`` the
+    fitted centroid's height and the tilt of the markers' plane normal from the lab
+    vertical. ``markers`` names the labels, recorded in the result.
     """
-    if clusters.ndim != 3 or clusters.shape[1] < 3 or clusters.shape[2] != 3:
+    if clusters.ndim != 3 or clusters.shape[1] < MIN_MARKERS or clusters.shape[2] != 3:
         raise InputError(
             f"platform markers: need (n_frames, >=3, 3) positions, got {clusters.shape}; "
             "map at least three platform markers"
         )
-    rot, origin = rigid_poses(clusters)
-    first = int(np.argmax(np.all(np.isfinite(origin), axis=1)))
-    vertical = (origin - origin[first]) @ up
-    # rotation relative to the first pose, applied to the forward axis
-    rel = np.einsum("fij,kj->fik", rot, rot[first])
-    fwd_t = rel @ forward
-    pitch = np.arctan2(fwd_t @ up, fwd_t @ forward)
-    return PlatformMotion(np.asarray(time_s, dtype=float), vertical, pitch)
+    poses = cluster_frames(clusters, name="platform markers")
+    rot, origin = poses.rotation_lab_local, poses.origin_m
+    if reference is MotionReference.FIRST_POSE:
+        first = int(np.argmax(np.all(np.isfinite(origin), axis=1)))
+        vertical = (origin - origin[first]) @ up
+        # rotation relative to the first pose, applied to the forward axis
+        rel = np.einsum("fij,kj->fik", rot, rot[first])
+        fwd_t = rel @ forward
+        pitch = np.arctan2(fwd_t @ up, fwd_t @ forward)
+    else:
+        ref = poses.reference_local_m
+        _, _, vt = np.linalg.svd(ref - ref.mean(axis=0))
+        normal = np.einsum("nij,j->ni", rot, vt[2])  # the plane's normal, per frame
+        sign = float(np.sign(np.nanmedian(normal @ up)))
+        normal = normal * (sign if sign != 0.0 else 1.0)
+        pitch = np.arctan2(-(normal @ forward), normal @ up)
+        vertical = poses.to_lab(ref.mean(axis=0)) @ up
+    return PlatformMotion(np.asarray(time_s, dtype=float), vertical, pitch, markers, reference)
 
 
 def dominant_sinusoid(time_s: FloatArray, signal: FloatArray) -> SpectralPeak:
@@ -376,15 +367,21 @@ def windowed_conditions(
     return tuple(out)
 
 
-def trial_platform_motion(trial: Trial) -> PlatformMotion | None:
-    """The platform motion of a trial from its ``PLT1``-``PLT4`` markers; None without."""
-    from gaitfsr.mocap.events import platform_cluster, sagittal_axes
-
-    cluster = platform_cluster(trial)
-    if cluster is None:
+def trial_platform_motion(
+    trial: Trial,
+    markerset: MarkerSet | None = None,
+    progression: Progression | None = None,
+    reference: MotionReference = MotionReference.FIRST_POSE,
+) -> PlatformMotion | None:
+    """The platform motion of a trial (:func:`platform_motion`) from the platform markers
+    of ``markerset`` (default ``PLT1``-``PLT4``), in ``progression``'s axes (default:
+    :func:`~gaitfsr.mocap.frames.sagittal_axes`); None without platform markers."""
+    names = platform_markers(trial, markerset)
+    if not names:
         return None
-    axes = sagittal_axes(trial)
-    return platform_motion(trial.time_s, cluster, axes.forward, axes.up)
+    axes = progression if progression is not None else sagittal_axes(trial)
+    cluster = np.stack([trial.markers[n] for n in names], axis=1)
+    return platform_motion(trial.time_s, cluster, axes.forward, axes.up, reference, names)
 
 
 def trial_condition(

@@ -35,11 +35,9 @@ from gaitfsr.mocap.events import (
     TOE_OFF,
     EventMethod,
     detect_events,
-    platform_cluster,
-    sagittal_axes,
 )
 from gaitfsr.mocap.filtering import bridge, clean_trial, smooth
-from gaitfsr.mocap.frames import detect_progression
+from gaitfsr.mocap.frames import detect_progression, sagittal_axes
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import (
     HEEL_TO_TOE_MARKER_RATIO,
@@ -48,7 +46,7 @@ from gaitfsr.mocap.markersets import (
     MarkerSet,
     pick,
 )
-from gaitfsr.mocap.platform import platform_motion, windowed_conditions
+from gaitfsr.mocap.platform import platform_cluster, platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
 from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.units import Normalization
