@@ -18,6 +18,7 @@ from gaitfsr.mocap.events import (
     zeni_times,
 )
 from gaitfsr.mocap.io.trial import ForcePlate, Trial
+from gaitfsr.mocap.markersets import THESIS_PLATES, FootMarkers
 from gaitfsr.mocap.synthetic import SyntheticSpec, synthesize
 from gaitfsr.model.perturbation import Axis, Perturbation, Sinusoid
 
@@ -244,3 +245,34 @@ def test_a_plate_shared_by_both_feet_splits_the_force_by_the_cop() -> None:
     expected_to = to_l - (to_l - hs_l) / np.pi * np.arcsin((15 / 600) ** 2)
     assert got_to == [pytest.approx(expected_to, abs=5e-3)]
     assert not [e for e in events if e.side == "right"]  # the crossover foot gives nothing
+
+
+def test_events_read_the_labels_of_the_marker_set_they_are_given() -> None:
+    """A trial whose markers carry a lab's own names gives the preset trial's events
+    when the detector is given a marker set saying which label plays which role."""
+    trial, _ = synthesize(SPEC)
+    own = {name: f"LAB_{name}" for name in trial.markers}
+    renamed = dataclasses.replace(
+        trial, markers={own[k]: v for k, v in trial.markers.items()}, force_plates=()
+    )
+
+    def mine(names: tuple[str, ...]) -> tuple[str, ...]:
+        return tuple(own.get(n, n) for n in names)
+
+    def foot(f: FootMarkers) -> FootMarkers:
+        return FootMarkers(heel=mine(f.heel), toe=mine(f.toe), cluster=mine(f.cluster))
+
+    lab_set = dataclasses.replace(
+        THESIS_PLATES,
+        name="my-lab",
+        left=foot(THESIS_PLATES.left),
+        right=foot(THESIS_PLATES.right),
+        sacrum=tuple(mine(g) for g in THESIS_PLATES.sacrum),
+        platform=mine(THESIS_PLATES.platform),
+    )
+    expected = detect_events(dataclasses.replace(trial, force_plates=()), EventMethod.KINEMATIC)
+    got = detect_events(renamed, EventMethod.KINEMATIC, lab_set)
+    assert [(e.side, e.event) for e in got] == [(e.side, e.event) for e in expected]
+    np.testing.assert_allclose([e.time_s for e in got], [e.time_s for e in expected], atol=1e-12)
+    with pytest.raises(InputError, match="no left heel marker"):
+        detect_events(renamed, EventMethod.KINEMATIC)  # the preset's labels are not there

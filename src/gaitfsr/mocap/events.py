@@ -48,7 +48,8 @@ from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import peak_indices, smooth
 from gaitfsr.mocap.frames import sagittal_axes
 from gaitfsr.mocap.io.trial import Event, ForcePlate, Trial
-from gaitfsr.mocap.platform import platform_cluster
+from gaitfsr.mocap.markersets import PLUG_IN_GAIT, MarkerSet, detect_preset, pick, pick_group
+from gaitfsr.mocap.platform import platform_markers
 from gaitfsr.mocap.rigid import cluster_frames
 
 FloatArray = npt.NDArray[np.float64]
@@ -89,16 +90,15 @@ class EventDetector(Protocol):
 # --------------------------------------------------------------------------- markers
 
 
-#: Candidate labels per role, first match wins: Plug-in-Gait, the treadmill file's
-#: names, and the thesis's plate layout written by ``mocap/synthetic.py``.
-HEEL_LABELS = ("{s}HEE", "{s}HEEL", "{s}FH", "{s}CAL")
-TOE_LABELS = ("{s}TOE", "{s}MT2", "{s}FA", "{s}TOEV", "{s}HLX")
-PELVIS_LABEL_SETS: tuple[tuple[str, ...], ...] = (
-    ("SACR",),
-    ("LPSI", "RPSI"),
-    ("LPSIS", "RPSIS"),
-    ("SAC1", "SAC2", "SAC3", "SAC4"),
-)
+def markerset_of(trial: Trial, markerset: MarkerSet | None = None) -> MarkerSet:
+    """``markerset``, else the preset whose heel markers the trial has; Plug-in-Gait when
+    neither is found (so that a missing marker is reported by its Plug-in-Gait name)."""
+    if markerset is not None:
+        return markerset
+    try:
+        return detect_preset(trial)
+    except InputError:
+        return PLUG_IN_GAIT
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,28 +107,34 @@ class FootLabels:
     toe: str
 
 
-def _first_label(trial: Trial, patterns: Sequence[str], side: str) -> str | None:
-    letter = side[0].upper()
-    for pattern in patterns:
-        name = pattern.format(s=letter)
-        if name in trial.markers:
-            return name
-    return None
+def foot_labels(trial: Trial, side: str, markerset: MarkerSet | None = None) -> FootLabels:
+    """The heel and toe (forefoot) marker labels of one side; InputError if absent.
 
-
-def foot_labels(trial: Trial, side: str) -> FootLabels:
-    """The heel and toe (forefoot) marker labels of one side; InputError if absent."""
-    heel = _first_label(trial, HEEL_LABELS, side)
-    toe = _first_label(trial, TOE_LABELS, side)
+    From the marker set (default :func:`markerset_of`): its heel, its toe, or for a foot
+    plate without a toe marker the plate's first marker after the heel (the thesis
+    plate's anterior marker A).
+    """
+    foot = markerset_of(trial, markerset).foot(side)
+    heel = pick(trial, foot.heel, "", required=False)
+    toes = foot.toe or tuple(n for n in foot.cluster if n not in foot.heel)[:1]
+    toe = pick(trial, toes, "", required=False)
     if heel is None or toe is None:
-        letter = side[0].upper()
-        wanted = [p.format(s=letter) for p in (HEEL_LABELS if heel is None else TOE_LABELS)]
+        wanted = foot.heel if heel is None else toes
         raise InputError(
             f"{trial.path}: no {side} {'heel' if heel is None else 'toe'} marker found "
-            f"(looked for {', '.join(wanted)}); rename the markers or use force plates "
-            "(--method forceplate)"
+            f"(looked for {', '.join(wanted) or '(none)'}); map yours with --markers "
+            "FILE.toml or use force plates (--method forceplate)"
         )
     return FootLabels(heel, toe)
+
+
+def pelvis_sets(trial: Trial, markerset: MarkerSet | None = None) -> tuple[tuple[str, ...], ...]:
+    """Label sets that give the pelvis reference, in order: the marker set's sacrum
+    markers (Plug-in-Gait's SACR, the sacral plate), then its left and right PSIS."""
+    ms = markerset_of(trial, markerset)
+    sacrum = pick_group(trial, ms.sacrum)
+    psis = pick_group(trial, ms.pelvis[2:])
+    return tuple(s for s in (sacrum, psis if len(psis) == 2 else ()) if s)
 
 
 def _mean_of(trial: Trial, sets: Sequence[Sequence[str]]) -> FloatArray | None:
@@ -152,11 +158,12 @@ def _quiet() -> Iterator[None]:
         yield
 
 
-def pelvis_point(trial: Trial) -> FloatArray:
-    """Sacrum (or PSIS midpoint, or sacral-plate centroid), ``(n_frames, 3)`` m."""
-    point = _mean_of(trial, PELVIS_LABEL_SETS)
+def pelvis_point(trial: Trial, markerset: MarkerSet | None = None) -> FloatArray:
+    """Sacrum (or sacral-plate centroid, or PSIS midpoint), ``(n_frames, 3)`` m."""
+    point = _mean_of(trial, pelvis_sets(trial, markerset))
     if point is None:
-        wanted = "; ".join("+".join(s) for s in PELVIS_LABEL_SETS)
+        ms = markerset_of(trial, markerset)
+        wanted = "; ".join("/".join(g) for g in ms.sacrum + ms.pelvis[2:])
         raise InputError(
             f"{trial.path}: no sacrum/pelvis markers found (looked for {wanted}); "
             "kinematic event detection needs one, or use --method forceplate"
@@ -219,20 +226,22 @@ class SideKinematics:
 
 
 @functools.lru_cache(maxsize=4)
-def _platform_poses(trial: Trial) -> tuple[FloatArray, FloatArray, int] | None:
-    """Platform poses of a trial (cached: several detectors and sides reuse them).
+def _platform_poses(
+    trial: Trial, names: tuple[str, ...]
+) -> tuple[FloatArray, FloatArray, int] | None:
+    """Poses of the platform markers ``names`` (cached: several detectors and sides
+    reuse them).
 
     The markers are low-passed first (at the kinematic cutoff): rotation noise would
     otherwise leak into the feet's heights in proportion to their distance.
     """
-    cluster = platform_cluster(trial)
-    if cluster is None:
+    if not names:
         return None
     s = DEFAULT_KINEMATIC
     cluster = np.stack(
         [
-            smooth(trial.time_s, cluster[:, j], trial.rate_hz, s.cutoff_hz, s.max_gap_s)[0]
-            for j in range(cluster.shape[1])
+            smooth(trial.time_s, trial.markers[n], trial.rate_hz, s.cutoff_hz, s.max_gap_s)[0]
+            for n in names
         ],
         axis=1,
     )
@@ -243,13 +252,16 @@ def _platform_poses(trial: Trial) -> tuple[FloatArray, FloatArray, int] | None:
     return rel, origin, first
 
 
-def to_platform_frame(trial: Trial, points: dict[str, FloatArray]) -> dict[str, FloatArray]:
+def to_platform_frame(
+    trial: Trial, points: dict[str, FloatArray], markerset: MarkerSet | None = None
+) -> dict[str, FloatArray]:
     """Express points in the platform's frame (its pose at the first frame = lab).
 
-    Without platform markers the points are returned unchanged (a level treadmill or
-    the ground is that frame already, up to the belt's constant velocity).
+    Without platform markers (of ``markerset``, default ``PLT1``-``PLT4``) the points are
+    returned unchanged (a level treadmill or the ground is that frame already, up to the
+    belt's constant velocity).
     """
-    poses = _platform_poses(trial)
+    poses = _platform_poses(trial, platform_markers(trial, markerset))
     if poses is None:
         return points
     rel, origin, first = poses
@@ -259,16 +271,19 @@ def to_platform_frame(trial: Trial, points: dict[str, FloatArray]) -> dict[str, 
 
 
 def side_kinematics(
-    trial: Trial, side: str, settings: KinematicSettings = DEFAULT_KINEMATIC
+    trial: Trial,
+    side: str,
+    settings: KinematicSettings = DEFAULT_KINEMATIC,
+    markerset: MarkerSet | None = None,
 ) -> SideKinematics:
-    """The signals every kinematic detector uses, for one side."""
-    labels = foot_labels(trial, side)
-    axes = sagittal_axes(trial)
+    """The signals every kinematic detector uses, for one side (labels: ``markerset``)."""
+    labels = foot_labels(trial, side, markerset)
+    axes = sagittal_axes(trial, markerset)
     t = trial.time_s
     raw = {
         "heel": trial.markers[labels.heel],
         "toe": trial.markers[labels.toe],
-        "pelvis": pelvis_point(trial),
+        "pelvis": pelvis_point(trial, markerset),
     }
     names = {"heel": labels.heel, "toe": labels.toe, "pelvis": "sacrum/pelvis"}
     gaps = np.zeros(t.shape, dtype=bool)
@@ -281,7 +296,7 @@ def side_kinematics(
             t, xyz, trial.rate_hz, settings.cutoff_hz, settings.max_gap_s, label
         )
         gaps |= gap
-    local = to_platform_frame(trial, lab)
+    local = to_platform_frame(trial, lab, markerset)
     fwd, up = axes.forward, axes.up
     # fore-aft relative to the pelvis in the lab (the pelvis is not on the platform);
     # heights and belt-relative foot velocities in the platform frame
@@ -443,6 +458,7 @@ class KinematicDetector:
 
     criterion: EventMethod = EventMethod.KINEMATIC
     settings: KinematicSettings = DEFAULT_KINEMATIC
+    markerset: MarkerSet | None = None
 
     @property
     def method(self) -> EventMethod:
@@ -458,7 +474,7 @@ class KinematicDetector:
         out: list[Event] = []
         s = self.settings
         for side in SIDES:
-            k = side_kinematics(trial, side, s)
+            k = side_kinematics(trial, side, s, self.markerset)
             hs, to = zeni_times(
                 k.time_s, k.heel_fwd_m, k.toe_fwd_m, s.min_stride_s, s.min_excursion_m
             )
@@ -569,13 +585,17 @@ def _interp_cross(time_s: FloatArray, f: FloatArray, i: int, level: float) -> fl
 
 
 def _foot_distances(
-    trial: Trial, times_s: FloatArray, cop_m: FloatArray, up: FloatArray
+    trial: Trial,
+    times_s: FloatArray,
+    cop_m: FloatArray,
+    up: FloatArray,
+    markerset: MarkerSet | None = None,
 ) -> dict[str, FloatArray]:
     """Horizontal distance (m) from each foot's heel-toe midpoint to the COP at given times."""
     out = {}
     for side in SIDES:
         try:
-            labels = foot_labels(trial, side)
+            labels = foot_labels(trial, side, markerset)
         except InputError:
             continue
         mid = 0.5 * (trial.markers[labels.heel] + trial.markers[labels.toe])
@@ -608,6 +628,7 @@ class ForcePlateDetector:
     """
 
     settings: ForcePlateSettings = DEFAULT_FORCEPLATE
+    markerset: MarkerSet | None = None
 
     @property
     def method(self) -> EventMethod:
@@ -616,7 +637,7 @@ class ForcePlateDetector:
     def detect(self, trial: Trial) -> tuple[Event, ...]:
         if not trial.force_plates:
             raise InputError(f"{trial.path}: the file has no force plates; use --method kinematic")
-        up = sagittal_axes(trial).up
+        up = sagittal_axes(trial, self.markerset).up
         out: list[Event] = []
         s = self.settings
         for plate in trial.force_plates:
@@ -655,8 +676,8 @@ class ForcePlateDetector:
         """
         leaving, arriving = runs[0].side, runs[1].side
         try:
-            p1_name = foot_labels(trial, leaving).toe
-            p2_name = foot_labels(trial, arriving).heel
+            p1_name = foot_labels(trial, leaving, self.markerset).toe
+            p2_name = foot_labels(trial, arriving, self.markerset).heel
         except InputError:
             return None
         t_a, t_b = runs[0].start_s, runs[1].end_s
@@ -716,7 +737,7 @@ class ForcePlateDetector:
         if not sel.any():
             return []
         times = plate.time_s[sel]
-        dist = _foot_distances(trial, times, plate.cop_m[sel], up)
+        dist = _foot_distances(trial, times, plate.cop_m[sel], up, self.markerset)
         sides = [k for k in SIDES if k in dist]
         if not sides:
             return []
@@ -811,33 +832,39 @@ def merge_events(
     return tuple(sorted(set(out), key=lambda e: e.time_s))
 
 
-def detector_for(method: EventMethod | str) -> EventDetector:
-    """The detector behind a method name (``auto`` is handled by :func:`detect_events`)."""
+def detector_for(method: EventMethod | str, markerset: MarkerSet | None = None) -> EventDetector:
+    """The detector behind a method name (``auto`` is handled by :func:`detect_events`);
+    ``markerset`` says which labels are heel, toe, pelvis and platform."""
     m = EventMethod.parse(method)
     if m is EventMethod.FORCEPLATE:
-        return ForcePlateDetector()
+        return ForcePlateDetector(markerset=markerset)
     if m is EventMethod.AUTO:
         raise InputError("'auto' is not a single detector; call detect_events")
-    return KinematicDetector(m)
+    return KinematicDetector(m, markerset=markerset)
 
 
-def detect_events(trial: Trial, method: EventMethod | str = EventMethod.AUTO) -> tuple[Event, ...]:
+def detect_events(
+    trial: Trial,
+    method: EventMethod | str = EventMethod.AUTO,
+    markerset: MarkerSet | None = None,
+) -> tuple[Event, ...]:
     """Heel strikes and toe-offs of both feet, on the file's own clock, sorted by time.
 
     ``auto``: kinematic detection, with each event replaced by the force-plate event of
     the same side and type when a plate saw it (sources say which); force plates alone
     when the markers do not allow kinematic detection. InputError when no walking is found.
+    ``markerset``: the labels' roles (default: the trial's preset, :func:`markerset_of`).
     """
     m = EventMethod.parse(method)
     if m is not EventMethod.AUTO:
-        events = detector_for(m).detect(trial)
+        events = detector_for(m, markerset).detect(trial)
         require_walking(trial, events)
         return events
     plate_events: tuple[Event, ...] = ()
     if trial.force_plates:
-        plate_events = ForcePlateDetector().detect(trial)
+        plate_events = ForcePlateDetector(markerset=markerset).detect(trial)
     try:
-        kinematic = KinematicDetector().detect(trial)
+        kinematic = KinematicDetector(markerset=markerset).detect(trial)
     except InputError:
         if not plate_events:
             raise

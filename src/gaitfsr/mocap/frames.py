@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.io.trial import Trial
-from gaitfsr.mocap.markersets import MarkerSet, detect_preset, pick, pick_group
+from gaitfsr.mocap.markersets import PRESETS, MarkerSet, detect_preset, pick, pick_group
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -268,12 +268,20 @@ class SagittalAxes:
     up: FloatArray
 
 
-@functools.lru_cache(maxsize=8)
-def sagittal_axes(trial: Trial) -> SagittalAxes:
+def sagittal_axes(trial: Trial, markerset: MarkerSet | None = None) -> SagittalAxes:
     """Vertical and walking direction from the markers, never from the file's axes.
 
-    :func:`detect_progression` with the trial's preset (pelvis displacement overground,
-    against the belt on a treadmill); cached per trial.
+    :func:`detect_progression` with ``markerset`` (default: the trial's preset); pelvis
+    displacement overground, against the belt on a treadmill. Cached per trial for the
+    presets (the detectors ask for it once per foot).
     """
-    progression = detect_progression(trial)
+    if markerset is None or PRESETS.get(markerset.name) is markerset:
+        return _preset_axes(trial, None if markerset is None else markerset.name)
+    progression = detect_progression(trial, markerset)
+    return SagittalAxes(progression.forward, progression.up)
+
+
+@functools.lru_cache(maxsize=8)
+def _preset_axes(trial: Trial, preset: str | None) -> SagittalAxes:
+    progression = detect_progression(trial, None if preset is None else PRESETS[preset])
     return SagittalAxes(progression.forward, progression.up)

@@ -345,7 +345,7 @@ def step_states(
         leg, leg_source = LEG_LENGTH_PER_HEIGHT * height, "0.530 H (Winter 2009)"
     elif leg_length_m is None:
         leg_source = "file"
-    evs = tuple(events) if events is not None else detect_events(trial, method)
+    evs = tuple(events) if events is not None else detect_events(trial, method, _markerset(trial))
     toe_offs = sorted((e for e in evs if e.event == TOE_OFF), key=lambda e: e.time_s)
     conditions: Sequence[PerturbationCondition] | None = None
     cluster = platform_cluster(trial)
