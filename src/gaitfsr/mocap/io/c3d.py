@@ -49,7 +49,7 @@ import multiprocessing as mp
 import os
 import sys
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from enum import Enum
 from typing import Any
 
@@ -68,7 +68,7 @@ from gaitfsr.mocap.io.trial import (
     check_marker_scale,
     check_trial_file,
 )
-from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
+from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 
 __all__ = [
     "Backend",
@@ -97,8 +97,8 @@ _PIG_AXIS_PREFIXES = frozenset(
     }
 )  # fmt: skip
 
-#: Human ranges used to catch unit mix-ups in metadata (PROCESSING group): the body's
-#: are the model's one range (HEIGHT_RANGE_M, MASS_RANGE_KG from model/anthropometry.py).
+#: Leg lengths a body has, to catch unit mix-ups in metadata (PROCESSING group); height
+#: and mass are checked against the model's one body range (model/anthropometry.py).
 LEG_LENGTH_RANGE_M = (0.2, 1.5)
 
 #: Seconds we wait for the ezc3d child process before calling the file unreadable.
@@ -264,30 +264,40 @@ def _first_number(params: Mapping[str, Mapping[str, Any]], group: str, name: str
 
 
 def _subject(path: str, params: Mapping[str, Mapping[str, Any]]) -> Subject:
-    def mm_or_none(name: str, rng: tuple[float, float]) -> float | None:
+    def metres_or_none(name: str) -> float | None:
         value = _first_number(params, "PROCESSING", name)
-        if value is None or value == 0.0:
-            return None
-        metres = value / 1000.0
-        if not rng[0] <= metres <= rng[1]:
+        return None if value is None or value == 0.0 else value / 1000.0
+
+    def checked(
+        value: float | None, check: Callable[[float, str], float], field: str, hint: str
+    ) -> None:
+        if value is None:
+            return
+        try:
+            check(value, f"{path}: PROCESSING:{field}")
+        except InputError as exc:  # the model's one body range, and what to do here
             raise InputError(
-                f"{path}: PROCESSING:{name} = {value:g} mm gives {metres:g} m, outside the "
-                f"human range [{rng[0]:g}, {rng[1]:g}] m (written in metres instead of mm?). "
+                f"{exc}{hint}. Fix the file, or give the subject explicitly (--height/--mass)"
+            ) from None
+
+    height = metres_or_none("HEIGHT")
+    if height is not None:
+        field = f"HEIGHT = {1000.0 * height:g} mm, in metres,"
+        checked(height, require_plausible_height, field, " (written in metres instead of mm?)")
+    left = metres_or_none("LLEGLENGTH")
+    right = metres_or_none("RLEGLENGTH")
+    for name, leg in (("LLEGLENGTH", left), ("RLEGLENGTH", right)):
+        low, high = LEG_LENGTH_RANGE_M
+        if leg is not None and not low <= leg <= high:
+            raise InputError(
+                f"{path}: PROCESSING:{name} = {1000.0 * leg:g} mm gives {leg:g} m, outside "
+                f"the human range [{low:g}, {high:g}] m (written in metres instead of mm?). "
                 "Fix the file, or give the subject explicitly (--height/--mass)"
             )
-        return metres
-
-    height = mm_or_none("HEIGHT", HEIGHT_RANGE_M)
-    left = mm_or_none("LLEGLENGTH", LEG_LENGTH_RANGE_M)
-    right = mm_or_none("RLEGLENGTH", LEG_LENGTH_RANGE_M)
     mass = _first_number(params, "PROCESSING", "BODYMASS")
     if mass is not None and mass == 0.0:
         mass = None
-    if mass is not None and not MASS_RANGE_KG[0] <= mass <= MASS_RANGE_KG[1]:
-        raise InputError(
-            f"{path}: PROCESSING:Bodymass = {mass:g} kg is outside [{MASS_RANGE_KG[0]:g}, "
-            f"{MASS_RANGE_KG[1]:g}] kg. Fix the file, or give --mass explicitly"
-        )
+    checked(mass, require_plausible_mass, "Bodymass (kg)", "")
     return Subject(height_m=height, mass_kg=mass, left_leg_length_m=left, right_leg_length_m=right)
 
 
