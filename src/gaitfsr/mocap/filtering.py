@@ -138,8 +138,8 @@ def lowpass(
 ) -> FloatArray:
     """Zero-lag Butterworth low-pass along axis 0 over each contiguous finite run.
 
-    Runs shorter than the filter's padding (3 * (2 * order + 1) samples) are returned
-    unfiltered; NaN stays NaN.
+    Runs no longer than the filter's padding (3 * (order + 1) samples) are returned
+    unfiltered; NaN stays NaN. InputError for a cutoff outside (0, rate_hz / 2).
     """
     if not 0 < cutoff_hz < rate_hz / 2:
         raise InputError(
