@@ -492,7 +492,7 @@ EVENT_LABELS = {"heel_strike": "Foot Strike", "toe_off": "Foot Off"}
 def write_c3d(trial: Trial, path: str | os.PathLike[str], with_events: bool = True) -> None:
     """Write markers (mm), PROCESSING Height/Bodymass/leg lengths and events (absolute
     times, including the first frame's offset) with ezc3d."""
-    import ezc3d
+    import ezc3d  # lazy: a compiled library, needed only to write C3D files
 
     rate = float(trial.rate_hz)
     first = round(float(trial.time_s[0]) * rate)

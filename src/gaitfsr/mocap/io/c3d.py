@@ -142,7 +142,7 @@ def _raw_c3d(path: str, force_plates: bool) -> dict[str, Any]:
     :func:`plate_wrench_from_analogs` computes vectorized (ezc3d's Python wrapper loops
     over every analog sample, ~10 ms per second of recording per plate).
     """
-    import ezc3d
+    import ezc3d  # lazy: a compiled library, needed only by the ezc3d backend and plates 1/3
 
     c = ezc3d.c3d(path, extract_forceplat_data=force_plates)
     params: dict[str, dict[str, Any]] = {}
