@@ -36,7 +36,7 @@ GOAL_POSITIONS_ND = (-2.0, -1.5, -1.0)
 
 def _goal_distances(result: object) -> dict[object, float]:
     """Largest distance of each limit from its published band at GOAL_POSITIONS_ND."""
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
     from gaitfsr.fsr.tables import published_limits
 
     yang = {
@@ -65,7 +65,7 @@ def _goal_distances(result: object) -> dict[object, float]:
 
 def run() -> list[Result]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from gaitfsr.fsr.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
     from gaitfsr.fsr.region import (
         DEFAULT_N_INTERVALS,
         DEFAULT_POSITIONS_ND,

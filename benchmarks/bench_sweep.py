@@ -89,7 +89,7 @@ def _thesis_sweep() -> list[Result]:
 def ga_vs_collocation() -> list[dict[str, object]]:
     """Both solvers on :data:`GA_POINTS`; one dict per point (used by the report too)."""
     from gaitfsr.fsr.evolutionary import GASettings, solve_boundary_point
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
     from gaitfsr.fsr.sweep import point_spec, solve_point
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION

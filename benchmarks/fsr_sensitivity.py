@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitfsr.fsr.collocation import CollocationSolution, HermiteSimpson, SolverOptions
-from gaitfsr.fsr.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
+from gaitfsr.fsr.ocp.collocation import CollocationSolution, HermiteSimpson, SolverOptions
+from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
 from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, PointStatus, body_model, solve_boundary_point
 from gaitfsr.fsr.tables import table2
 from gaitfsr.jsonio import atomic_write_text, to_json

@@ -64,7 +64,7 @@ POSITIONS = (-2.0, -1.5, -1.0)
 
 
 def _formulation() -> Any:
-    from gaitfsr.fsr.problem import THESIS_LITERAL, ReactionConstraint, StanceHeel
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, ReactionConstraint, StanceHeel
 
     return THESIS_LITERAL.with_(
         stance_heel=StanceHeel.BODY_MODEL, toe_reaction=ReactionConstraint.SOFT
@@ -90,7 +90,7 @@ def _cached(cache: Path, payload: dict[str, Any], compute: Any) -> dict[str, Any
 def ga_record(run: GARun, cache: Path) -> dict[str, Any]:
     """One GA run (cached): its final point and its best feasible v_nd per generation."""
     from gaitfsr.fsr import evolutionary as evo
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
 

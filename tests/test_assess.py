@@ -356,7 +356,7 @@ def test_subject_fsr_is_solved_once_then_cached(
 
     import gaitfsr.fsr.region as region
     from gaitfsr.assess import assess_trial
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
 
     calls: list[tuple[object, object]] = []
 

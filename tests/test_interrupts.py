@@ -21,7 +21,7 @@ import pytest
 
 from gaitfsr.errors import EXIT_INTERRUPTED, Interrupted
 from gaitfsr.fsr.cache import PointCache
-from gaitfsr.fsr.collocation import HermiteSimpson
+from gaitfsr.fsr.ocp.collocation import HermiteSimpson
 from gaitfsr.interrupts import call_interruptibly
 
 pytestmark = pytest.mark.usefixtures("python_sigint")
@@ -129,7 +129,7 @@ def test_an_interrupted_point_aborts_its_policy_and_caches_nothing(
 ) -> None:
     from gaitfsr.fsr.conditions import thesis_conditions
     from gaitfsr.fsr.executors import execute_task
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
     from gaitfsr.fsr.sweep import SweepSettings, build_tasks, collocation_options, solve_point
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
@@ -190,7 +190,7 @@ def test_an_interrupted_ga_point_is_not_recorded(
     from gaitfsr.fsr import evolutionary as evo
     from gaitfsr.fsr.conditions import thesis_conditions
     from gaitfsr.fsr.executors import execute_task
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
     from gaitfsr.fsr.sweep import SolverName, SweepSettings, build_tasks, solve_point
 
     monkeypatch.setattr(evo, "SwingEvaluator", _stop_on_second_generation())

@@ -18,7 +18,7 @@ import pytest
 
 import gaitfsr.assess as assess
 from gaitfsr.cli import main
-from gaitfsr.fsr.problem import FSRFormulation
+from gaitfsr.fsr.ocp.problem import FSRFormulation
 from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 
@@ -31,7 +31,7 @@ def solver(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> SimpleNamespace:
     """``compute_fsr`` stubbed (calls recorded), the subject-FSR cache in ``tmp_path``,
     and every toe-off state applied to a formulation recorded."""
     import gaitfsr.fsr.region as region
-    from gaitfsr.fsr.problem import Limit
+    from gaitfsr.fsr.ocp.problem import Limit
 
     record = SimpleNamespace(calls=[], applied=[])
 

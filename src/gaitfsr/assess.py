@@ -39,7 +39,7 @@ import numpy.typing as npt
 from gaitfsr.errors import ComputationError, InputError, InputWarning
 from gaitfsr.fsr.fit import fit_region_limit
 from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
@@ -53,7 +53,7 @@ from gaitfsr.model.toe_off import ToeOffState
 
 if TYPE_CHECKING:
     from gaitfsr.cohort_run import ManifestRow
-    from gaitfsr.fsr.problem import FSRFormulation
+    from gaitfsr.fsr.ocp.problem import FSRFormulation
 
 #: File types ``assess`` reads (lower-case suffixes).
 TRIAL_SUFFIXES: tuple[str, ...] = (".c3d", ".trc")
@@ -130,13 +130,13 @@ class ToeOffChoice(Enum):
 def load_formulation_spec(spec: str | Path | FSRFormulation | None) -> FSRFormulation:
     """A formulation file's choices (``fsr/formulation_file.py``), the formulation given,
     or the default one."""
-    from gaitfsr.fsr.problem import FSRFormulation  # lazy: fsr.problem loads CasADi
+    from gaitfsr.fsr.ocp.problem import FSRFormulation  # lazy: fsr.problem loads CasADi
 
     if spec is None:
         return FSRFormulation()
     if isinstance(spec, FSRFormulation):
         return spec
-    from gaitfsr.fsr.formulation_file import load_formulation
+    from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
     return load_formulation(spec)
 

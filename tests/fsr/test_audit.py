@@ -14,7 +14,7 @@ from gaitfsr.fsr.audit import (
     leave_one_out_residuals,
     suspect_points,
 )
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 
 X = np.linspace(-2.25, 0.0, 10)
 

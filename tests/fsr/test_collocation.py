@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.collocation import (
+from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     HermiteSimpson,
     InitialGuess,

@@ -201,7 +201,7 @@ def test_settings_round_trip() -> None:
 def test_compute_fsr_evolutionary_has_the_collocation_outputs(
     evaluator: evo.SwingEvaluator,
 ) -> None:
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
     from gaitfsr.fsr.region import FSRResult
 
     s = evo.GASettings(population=8, max_generations=1, stall_generations=1)

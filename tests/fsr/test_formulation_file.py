@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 
 from gaitfsr.cli import main
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.formulation_file import formulation_from_dict, load_formulation
-from gaitfsr.fsr.problem import (
+from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict, load_formulation
+from gaitfsr.fsr.ocp.problem import (
     FSRFormulation,
     ReactionConstraint,
     StanceHeel,

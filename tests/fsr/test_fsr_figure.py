@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from gaitfsr.fsr.fit import LimitFit
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.region import FSRPoint, FSRResult, PointStatus
 from gaitfsr.fsr.tables import published_limits
 from gaitfsr.report.fsr_figure import fsr_figure

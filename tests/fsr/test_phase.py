@@ -14,8 +14,8 @@ from gaitfsr.errors import InputError
 from gaitfsr.fsr.cache import PointCache, PointStatus
 from gaitfsr.fsr.conditions import Condition, perturbation_from_spec
 from gaitfsr.fsr.executors import Outcome, SerialExecutor
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.phase import phase_conditions, phase_study
-from gaitfsr.fsr.problem import Limit
 from gaitfsr.fsr.sweep import SweepSettings
 from gaitfsr.model.perturbation import PerturbationKind
 

@@ -15,8 +15,8 @@ from typing import Any
 import pytest
 
 from gaitfsr.fsr import region
-from gaitfsr.fsr.collocation import MAX_ITER_STATUS, SolverOptions
-from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, Limit
+from gaitfsr.fsr.ocp.collocation import MAX_ITER_STATUS, SolverOptions
+from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
 from gaitfsr.fsr.region import PointStatus, body_model, solve_boundary_point
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION

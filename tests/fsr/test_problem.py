@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.problem import (
+from gaitfsr.fsr.ocp.problem import (
     FSRFormulation,
     FSRProblem,
     Limit,
@@ -125,7 +125,7 @@ def test_smoothed_torque_limits_match_the_actuator_model_away_from_switches(
 def test_thesis_literal_is_the_literal_reading_field_for_field() -> None:
     from dataclasses import fields
 
-    from gaitfsr.fsr.problem import THESIS_LITERAL, TerminalRest, formulation_preset
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, TerminalRest, formulation_preset
 
     lit = THESIS_LITERAL
     # §3.3.1 as the GA read it: initial angles in a wide box, rates and activations free
@@ -151,7 +151,7 @@ def test_thesis_literal_is_the_literal_reading_field_for_field() -> None:
 def test_the_grounded_toe_off_box_holds_rates_and_moments_but_not_the_stance_ankle(
     model: tuple[object, object],
 ) -> None:
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
 
     dyn, acts = model
     form = FSRFormulation()

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, Limit
+from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
 from gaitfsr.fsr.region import (
     SCHEMA_VERSION,
     FSRResult,
@@ -166,7 +166,7 @@ def test_soft_penalty_beyond_gravity_solves_and_its_slack_is_the_tension() -> No
     # elastic mode: at the optimum the slack equals max(0, -F_n / m g), the thesis's penalty
     import casadi as ca
 
-    from gaitfsr.fsr.problem import THESIS_LITERAL, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, ReactionConstraint
 
     shake = vertical(0.10, 3.0)
     form = THESIS_LITERAL.with_(toe_reaction=ReactionConstraint.SOFT)

@@ -15,8 +15,8 @@ from typing import Any
 import pytest
 
 from gaitfsr.fsr import region
-from gaitfsr.fsr.collocation import SolverOptions
-from gaitfsr.fsr.problem import FSRFormulation, Limit
+from gaitfsr.fsr.ocp.collocation import SolverOptions
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.region import FSRPoint, PointStatus
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION

@@ -23,7 +23,7 @@ from gaitfsr.fsr.conditions import (
     thesis_conditions,
 )
 from gaitfsr.fsr.executors import Outcome, SerialExecutor
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.sweep import (
     Family,
     SweepSettings,
@@ -364,7 +364,7 @@ def test_collocation_task_beyond_g_is_infeasible_and_specs_carry_the_formulation
 
 def test_a_sweeps_own_formulation_is_in_every_key_and_reaches_the_worker() -> None:
     from gaitfsr.fsr import sweep as sweep_module
-    from gaitfsr.fsr.problem import FSRFormulation, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import FSRFormulation, ReactionConstraint
     from gaitfsr.fsr.sweep import SolverName, default_solver_options, problem_key, solve_point
 
     cond = next(c for c in thesis_conditions() if c.name == "vertical-3Hz-10cm-strict")
@@ -424,7 +424,7 @@ def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() ->
 
 @pytest.mark.slow
 def test_collocation_point_warm_started_from_its_neighbours_cached_solution() -> None:
-    from gaitfsr.fsr.collocation import solution_from_warm_arrays
+    from gaitfsr.fsr.ocp.collocation import solution_from_warm_arrays
     from gaitfsr.fsr.sweep import solve_point
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))

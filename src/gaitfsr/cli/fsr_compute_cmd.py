@@ -181,7 +181,7 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
 
     height = require_plausible_height(args.height, "--height")
@@ -192,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]
     formulation = FSRFormulation()
     if args.formulation is not None:
-        from gaitfsr.fsr.formulation_file import load_formulation
+        from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
     if args.toe_reaction is not None:

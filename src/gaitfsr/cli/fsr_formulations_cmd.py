@@ -8,7 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from gaitfsr.cli.common import add_json_flag, emit_json
-from gaitfsr.fsr.problem import formulation_presets
+from gaitfsr.fsr.ocp.problem import formulation_presets
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     solver = SolverName(args.solver)
     formulation = None
     if args.formulation is not None:
-        from gaitfsr.fsr.formulation_file import load_formulation
+        from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
     settings = SweepSettings(

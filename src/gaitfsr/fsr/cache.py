@@ -41,7 +41,7 @@ from gaitfsr.errors import InputError
 from gaitfsr.jsonio import atomic_open, atomic_write_text, to_plain
 
 #: Version of the boundary-point problem's *definition* (Eq. 3.3-3.4 stated as constraints,
-#: see ``fsr/problem.py``). Bump it only when the problem being solved changes (a new
+#: see ``fsr/ocp/problem.py``). Bump it only when the problem being solved changes (a new
 #: constraint, a changed bound, a different contact law), not with every release: it is
 #: part of every cache key, so bumping it invalidates every cached point.
 FORMULATION_VERSION = "fsr-point-3"

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.sweep import TABLE1_CSV, TABLE2_CSV, Family
 from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.model.perturbation import PerturbationKind

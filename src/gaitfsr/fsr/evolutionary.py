@@ -820,7 +820,7 @@ class EvolutionaryPoint:
 
 
 def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> SwingLimits:
-    """The bounds of the collocation formulation (``fsr/problem.py``), shared with the GA."""
+    """The bounds of the collocation formulation (``fsr/ocp/problem.py``), shared with the GA."""
     from gaitfsr.model import actuators as act
 
     rom = act.range_of_motion(body)
@@ -842,7 +842,7 @@ def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> Swi
 
 def default_swing_limits(body: BodyParameters) -> SwingLimits:
     """The thesis's GA searched the literal reading (its initial rates free)."""
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
 
     return swing_limits_from_formulation(body, THESIS_LITERAL)
 
@@ -1182,7 +1182,7 @@ def compute_fsr_evolutionary(
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
     from gaitfsr.fsr.fit import LimitFit, fit_region_limit
-    from gaitfsr.fsr.problem import THESIS_LITERAL, Limit, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, FSRPoint, FSRResult
     from gaitfsr.fsr.region import PointStatus as RegionStatus
 

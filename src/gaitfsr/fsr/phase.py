@@ -31,7 +31,7 @@ from gaitfsr.fsr.conditions import Condition
 from gaitfsr.fsr.executors import TaskExecutor, TaskFunction
 from gaitfsr.fsr.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.sweep import (
     ConditionLimitFit,
     PointRow,

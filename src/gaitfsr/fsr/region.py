@@ -1,7 +1,7 @@
 """The feasible stability region over a grid of positions (thesis §3.3.1, Fig. 7).
 
 ``compute_fsr(body, perturbation, positions, ...)`` solves one boundary-point problem
-(:mod:`gaitfsr.fsr.problem`) per position and limit, warm-starting each from its solved
+(:mod:`gaitfsr.fsr.ocp.problem`) per position and limit, warm-starting each from its solved
 neighbour, and fits Eq. 3.5 to each limit (:mod:`gaitfsr.fsr.fit`). Every point carries a
 status: ``solved`` (with ``v_nd``), ``infeasible`` (with the reason) or ``failed`` (with
 the solver's own message); a point that is not solved is never reported as a number.
@@ -27,15 +27,15 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.audit import more_extreme, suspect_points
-from gaitfsr.fsr.collocation import (
+from gaitfsr.fsr.fit import LimitFit, fit_region_limit
+from gaitfsr.fsr.grid import sweep_order
+from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
     HermiteSimpson,
     SolverOptions,
 )
-from gaitfsr.fsr.fit import LimitFit, fit_region_limit
-from gaitfsr.fsr.grid import sweep_order
-from gaitfsr.fsr.problem import (
+from gaitfsr.fsr.ocp.problem import (
     NQ,
     FSRFormulation,
     FSRProblem,
@@ -44,7 +44,7 @@ from gaitfsr.fsr.problem import (
     StanceHeel,
     base_expression,
 )
-from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.interrupts import call_interruptibly, ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
@@ -189,7 +189,7 @@ def _softplus(x: Any, width: float) -> Any:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class ModelActuators:
-    """:class:`~gaitfsr.fsr.protocols.JointActuators` over ``gaitfsr.model.actuators``:
+    """:class:`~gaitfsr.fsr.ocp.protocols.JointActuators` over ``gaitfsr.model.actuators``:
     Anderson et al. (2007) maxima (same coefficients) with :class:`Smoothing` of their
     switches, passive moments and Eq. 3.2 activation from the model module itself."""
 
@@ -566,7 +566,7 @@ def compute_fsr(
     """Solve both FSR limits at every position and fit Eq. 3.5 (thesis §3.3.1).
 
     ``positions`` are x_nd values (foot lengths from the stance toe, glossary);
-    ``model`` overrides the body model (any pair satisfying :mod:`gaitfsr.fsr.protocols`);
+    ``model`` overrides the body model (any pair satisfying :mod:`gaitfsr.fsr.ocp.protocols`);
     ``progress`` is called after each point. Positions outside what a toe-off posture
     can reach, and perturbations whose downward acceleration exceeds g (with the hard
     reaction constraint), come back as ``infeasible`` points with the reason.

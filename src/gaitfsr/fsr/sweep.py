@@ -42,7 +42,7 @@ from gaitfsr.fsr.conditions import (
 from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
 from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
 from gaitfsr.fsr.grid import sweep_order, warm_start_sources
-from gaitfsr.fsr.problem import FSRFormulation, Limit
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
@@ -436,13 +436,13 @@ def collocation_options(
 ) -> dict[str, Any]:
     """The collocation settings a sweep hashes: mesh, IPOPT options and the formulation.
 
-    The formulation is ``fsr/problem.py``'s default unless given (its contact mode comes
+    The formulation is ``fsr/ocp/problem.py``'s default unless given (its contact mode comes
     from each condition, so its ``toe_reaction`` is dropped); it is recorded whole, so
     that a change of any choice, or of any default, changes every key.
     """
     from dataclasses import asdict
 
-    from gaitfsr.fsr.collocation import SolverOptions
+    from gaitfsr.fsr.ocp.collocation import SolverOptions
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS
 
     form = (formulation or FSRFormulation()).to_dict()
@@ -475,16 +475,16 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
     outcome, for the points that start from it.
     """
-    from gaitfsr.fsr.collocation import (
+    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
+    from gaitfsr.fsr.ocp.collocation import (
         HermiteSimpson,
         SolverOptions,
         solution_from_warm_arrays,
         warm_arrays,
     )
-    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
-    from gaitfsr.fsr.formulation_file import formulation_from_dict
-    from gaitfsr.fsr.problem import FSRProblem, ReactionConstraint
-    from gaitfsr.fsr.problem import Limit as ProblemLimit
+    from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
+    from gaitfsr.fsr.ocp.problem import FSRProblem, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
     from gaitfsr.fsr.region import (
         body_model,
         reachable_range_nd,

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.region import FSRResult, PointStatus
 
 FloatArray = npt.NDArray[np.float64]

@@ -45,8 +45,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
-from gaitfsr.fsr.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
-from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.ocp.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
+from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET, segment_angles
@@ -328,7 +328,7 @@ def base_expression(perturbation: Perturbation, t: Any, horizon_s: float = 3.0) 
 class FSRProblem:
     """One boundary-point problem family (the parameter ``p = [x_nd]`` left open).
 
-    ``dynamics`` and ``actuators`` follow :mod:`gaitfsr.fsr.protocols`.
+    ``dynamics`` and ``actuators`` follow :mod:`gaitfsr.fsr.ocp.protocols`.
     """
 
     body: BodyParameters
@@ -405,7 +405,7 @@ class FSRProblem:
         }
 
     def build(self) -> OptimalControlProblem:
-        """The continuous problem for :class:`~gaitfsr.fsr.collocation.HermiteSimpson`."""
+        """The continuous problem for :class:`~gaitfsr.fsr.ocp.collocation.HermiteSimpson`."""
         form = self.formulation
         x, xd, u, t, p = self._symbols()  # xd: the accelerations z = qdd
         s = self._parts(x, xd, u, t)

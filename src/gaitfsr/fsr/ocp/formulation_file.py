@@ -1,7 +1,7 @@
 """An FSR problem's modelling choices from a file (``gaitfsr fsr compute --formulation``).
 
-The file holds any fields of :class:`~gaitfsr.fsr.problem.FSRFormulation` under the names
-of :meth:`~gaitfsr.fsr.problem.FSRFormulation.to_dict` (SI units, angles in radians);
+The file holds any fields of :class:`~gaitfsr.fsr.ocp.problem.FSRFormulation` under the names
+of :meth:`~gaitfsr.fsr.ocp.problem.FSRFormulation.to_dict` (SI units, angles in radians);
 the rest keep their defaults. TOML or JSON; a result file of ``gaitfsr fsr compute
 --out FILE.json`` works too (its ``inputs.formulation``), so a run can be repeated with
 the choices it recorded. The toe-off state, the choice a user most often brings from
@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.problem import (
+from gaitfsr.fsr.ocp.problem import (
     FSRFormulation,
     ReactionConstraint,
     StanceHeel,
