@@ -22,10 +22,10 @@ import time
 from pathlib import Path
 
 from benchmarks.common import Result
-from gaitfsr.fsr.cache import PointCache, PointStatus, Task
-from gaitfsr.fsr.conditions import thesis_conditions
-from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
-from gaitfsr.fsr.sweep import SweepSettings, run_sweep, write_outputs
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus, Task
+from gaitfsr.fsr.sweep.conditions import thesis_conditions
+from gaitfsr.fsr.sweep.engine import SweepSettings, run_sweep, write_outputs
+from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
 
 N_PROBE = 400
 PROBE_SLEEP_S = 0.005
@@ -90,7 +90,7 @@ def ga_vs_collocation() -> list[dict[str, object]]:
     """Both solvers on :data:`GA_POINTS`; one dict per point (used by the report too)."""
     from gaitfsr.fsr.evolutionary import GASettings, solve_boundary_point
     from gaitfsr.fsr.ocp.problem import Limit
-    from gaitfsr.fsr.sweep import point_spec, solve_point
+    from gaitfsr.fsr.sweep.engine import point_spec, solve_point
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
 

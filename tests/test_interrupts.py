@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import EXIT_INTERRUPTED, Interrupted
-from gaitfsr.fsr.cache import PointCache
 from gaitfsr.fsr.ocp.collocation import HermiteSimpson
+from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.interrupts import call_interruptibly
 
 pytestmark = pytest.mark.usefixtures("python_sigint")
@@ -127,10 +127,15 @@ def _interrupt_first_solve(monkeypatch: pytest.MonkeyPatch) -> list[int]:
 def test_an_interrupted_point_aborts_its_policy_and_caches_nothing(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from gaitfsr.fsr.conditions import thesis_conditions
-    from gaitfsr.fsr.executors import execute_task
     from gaitfsr.fsr.ocp.problem import Limit
-    from gaitfsr.fsr.sweep import SweepSettings, build_tasks, collocation_options, solve_point
+    from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import (
+        SweepSettings,
+        build_tasks,
+        collocation_options,
+        solve_point,
+    )
+    from gaitfsr.fsr.sweep.executors import execute_task
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
     settings = SweepSettings(
@@ -188,10 +193,10 @@ def test_an_interrupted_ga_point_is_not_recorded(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from gaitfsr.fsr import evolutionary as evo
-    from gaitfsr.fsr.conditions import thesis_conditions
-    from gaitfsr.fsr.executors import execute_task
     from gaitfsr.fsr.ocp.problem import Limit
-    from gaitfsr.fsr.sweep import SolverName, SweepSettings, build_tasks, solve_point
+    from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import SolverName, SweepSettings, build_tasks, solve_point
+    from gaitfsr.fsr.sweep.executors import execute_task
 
     monkeypatch.setattr(evo, "SwingEvaluator", _stop_on_second_generation())
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))

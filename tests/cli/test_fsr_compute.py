@@ -234,7 +234,7 @@ def test_bad_perturbation_files_exit_2_with_one_line(
 
 def test_one_track_reader_takes_pitch_in_degrees_as_the_sweep_does(tmp_path: Path) -> None:
     from gaitfsr.cli.fsr_compute_cmd import perturbation_from_file
-    from gaitfsr.fsr.conditions import load_conditions
+    from gaitfsr.fsr.sweep.conditions import load_conditions
 
     rows = "\n".join(f"{t / 10:g},0,{t:g}" for t in range(6))
     track = tmp_path / "track.csv"
@@ -286,7 +286,7 @@ def test_absurd_perturbations_are_bad_input(
 
 
 def test_the_perturbation_ranges_admit_every_thesis_condition_with_margin() -> None:
-    from gaitfsr.fsr.conditions import (
+    from gaitfsr.fsr.sweep.conditions import (
         THESIS_FREQUENCIES_HZ,
         THESIS_ROTATION_AMPLITUDES_DEG,
         THESIS_VERTICAL_AMPLITUDES_CM,

@@ -109,10 +109,15 @@ def _points(out: Path) -> dict[str, dict[str, str]]:
 def _uninterrupted_sweep(conditions: Path, cache: Path) -> Any:
     """The reference: the same tasks (so the same keys) run in this process, one by one."""
     from gaitfsr.cli.common import parse_range
-    from gaitfsr.fsr.cache import PointCache
-    from gaitfsr.fsr.conditions import load_conditions
-    from gaitfsr.fsr.executors import SerialExecutor
-    from gaitfsr.fsr.sweep import SolverName, SweepSettings, default_solver_options, run_sweep
+    from gaitfsr.fsr.sweep.cache import PointCache
+    from gaitfsr.fsr.sweep.conditions import load_conditions
+    from gaitfsr.fsr.sweep.engine import (
+        SolverName,
+        SweepSettings,
+        default_solver_options,
+        run_sweep,
+    )
+    from gaitfsr.fsr.sweep.executors import SerialExecutor
 
     positions = tuple(float(x) for x in parse_range(SWEEP_GRID.split("=", 1)[1]))
     solver = SolverName.COLLOCATION

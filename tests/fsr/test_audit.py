@@ -8,13 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import (
+from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.points.audit import (
     CHORD_CURVATURE_ND,
     chord_shortfalls,
     leave_one_out_residuals,
     suspect_points,
 )
-from gaitfsr.fsr.ocp.problem import Limit
 
 X = np.linspace(-2.25, 0.0, 10)
 

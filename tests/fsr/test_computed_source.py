@@ -11,11 +11,11 @@ import pytest
 from test_sweep import _true_coefficients, fake_point
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache
 from gaitfsr.fsr.computed_source import ComputedSource, computed_limits
-from gaitfsr.fsr.conditions import thesis_conditions
-from gaitfsr.fsr.executors import SerialExecutor
-from gaitfsr.fsr.sweep import Family, SweepSettings, run_sweep, write_outputs
+from gaitfsr.fsr.sweep.cache import PointCache
+from gaitfsr.fsr.sweep.conditions import thesis_conditions
+from gaitfsr.fsr.sweep.engine import Family, SweepSettings, run_sweep, write_outputs
+from gaitfsr.fsr.sweep.executors import SerialExecutor
 from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.model.perturbation import PerturbationKind
 
@@ -115,9 +115,9 @@ SHIFT_ND = 0.05
 def thesis_shifted_point(spec):  # type: ignore[no-untyped-def]
     """Boundary points on the thesis's own Table 1 curves (Table 2 at f=A=0 when
     unperturbed), the lower limit raised by SHIFT_ND."""
-    from gaitfsr.fsr.cache import PointStatus
-    from gaitfsr.fsr.conditions import perturbation_from_spec
-    from gaitfsr.fsr.executors import Outcome
+    from gaitfsr.fsr.sweep.cache import PointStatus
+    from gaitfsr.fsr.sweep.conditions import perturbation_from_spec
+    from gaitfsr.fsr.sweep.executors import Outcome
 
     pert = perturbation_from_spec(spec["perturbation"])
     if pert.kind is PerturbationKind.NONE:

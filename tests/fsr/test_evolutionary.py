@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.fsr import evolutionary as evo
-from gaitfsr.fsr.cache import PointStatus
+from gaitfsr.fsr.sweep.cache import PointStatus
 from gaitfsr.model import actuators as act
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.indices import Joint, Segment

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointStatus, Task
-from gaitfsr.fsr.executors import (
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus, Task
+from gaitfsr.fsr.sweep.executors import (
     DaskTaskExecutor,
     ProcessPoolTaskExecutor,
     SerialExecutor,
@@ -109,8 +109,8 @@ def test_dask_local_cluster_matches_local_path(tmp_path: Path) -> None:
 _SWEEP_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gaitfsr.fsr.cache import PointCache, Task
-    from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
+    from gaitfsr.fsr.sweep.cache import PointCache, Task
+    from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
     if __name__ == "__main__":
         root, n = sys.argv[1], int(sys.argv[2])
         tasks = [Task({"x": -2.0 + 0.1 * i, "sleep_s": 0.05}) for i in range(n)]
@@ -165,8 +165,8 @@ def test_dask_sweep_gives_the_local_sweeps_tables(tmp_path: Path) -> None:
     import cloudpickle
     import test_sweep
 
-    from gaitfsr.fsr.conditions import thesis_conditions
-    from gaitfsr.fsr.sweep import SweepSettings, run_sweep, table1_records
+    from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import SweepSettings, run_sweep, table1_records
 
     cloudpickle.register_pickle_by_value(test_sweep)  # Dask workers cannot import tests
     try:
@@ -278,8 +278,8 @@ def test_a_failed_link_hands_on_the_warm_start_before_it(tmp_path: Path) -> None
 _CHAIN_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gaitfsr.fsr.cache import PointCache
-    from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_chain_task, run_tasks
+    from gaitfsr.fsr.sweep.cache import PointCache
+    from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_chain_task, run_tasks
     sys.path.insert(0, sys.argv[3])
     from test_executors import _chain
     if __name__ == "__main__":

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointStatus
-from gaitfsr.fsr.conditions import Condition, perturbation_from_spec
-from gaitfsr.fsr.executors import Outcome, SerialExecutor
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.phase import phase_conditions, phase_study
-from gaitfsr.fsr.sweep import SweepSettings
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.sweep.conditions import Condition, perturbation_from_spec
+from gaitfsr.fsr.sweep.engine import SweepSettings
+from gaitfsr.fsr.sweep.executors import Outcome, SerialExecutor
+from gaitfsr.fsr.sweep.phase import phase_conditions, phase_study
 from gaitfsr.model.perturbation import PerturbationKind
 
 EFFECT_ND = 0.04  # the lower limit moves by EFFECT_ND * sin(phase)

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointStatus
-from gaitfsr.fsr.conditions import (
+from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.sweep.conditions import (
     BodySpec,
     Condition,
     ContactMode,
@@ -22,15 +23,14 @@ from gaitfsr.fsr.conditions import (
     perturbation_from_spec,
     thesis_conditions,
 )
-from gaitfsr.fsr.executors import Outcome, SerialExecutor
-from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.sweep import (
+from gaitfsr.fsr.sweep.engine import (
     Family,
     SweepSettings,
     build_tasks,
     run_sweep,
     write_outputs,
 )
+from gaitfsr.fsr.sweep.executors import Outcome, SerialExecutor
 from gaitfsr.model.perturbation import PerturbationKind
 
 # Synthetic Eq. 3.6 coefficients (b1, b2, b3, b4) per kind, limit and a_i; upper a3 = 0.
@@ -348,7 +348,7 @@ def test_cli_bad_input_exits_2(
 
 
 def test_collocation_task_beyond_g_is_infeasible_and_specs_carry_the_formulation() -> None:
-    from gaitfsr.fsr.sweep import point_spec, solve_point
+    from gaitfsr.fsr.sweep.engine import point_spec, solve_point
 
     cond = next(c for c in thesis_conditions() if c.name == "vertical-3Hz-10cm-strict")
     tasks, _ = build_tasks([cond], SweepSettings(positions_nd=(-1.0,), limits=(Limit.UPPER,)))
@@ -363,9 +363,14 @@ def test_collocation_task_beyond_g_is_infeasible_and_specs_carry_the_formulation
 
 
 def test_a_sweeps_own_formulation_is_in_every_key_and_reaches_the_worker() -> None:
-    from gaitfsr.fsr import sweep as sweep_module
     from gaitfsr.fsr.ocp.problem import FSRFormulation, ReactionConstraint
-    from gaitfsr.fsr.sweep import SolverName, default_solver_options, problem_key, solve_point
+    from gaitfsr.fsr.sweep import engine as sweep_module
+    from gaitfsr.fsr.sweep.engine import (
+        SolverName,
+        default_solver_options,
+        problem_key,
+        solve_point,
+    )
 
     cond = next(c for c in thesis_conditions() if c.name == "vertical-3Hz-10cm-strict")
     grid = {"positions_nd": (-1.0,), "limits": (Limit.UPPER,)}
@@ -391,7 +396,7 @@ def test_a_sweeps_own_formulation_is_in_every_key_and_reaches_the_worker() -> No
 
 
 def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() -> None:
-    from gaitfsr.fsr.grid import sweep_order
+    from gaitfsr.fsr.points.grid import sweep_order
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
     positions = (-2.0, -1.5, -1.25, -1.0, 0.0)
@@ -413,7 +418,7 @@ def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() ->
         assert abs(src_x - x) == min(abs(e - x) for e in earlier)
     assert all(t.after is None for t in cold)
     # the points of one condition and limit share one built NLP in a worker
-    from gaitfsr.fsr.sweep import problem_key
+    from gaitfsr.fsr.sweep.engine import problem_key
 
     by_limit: dict[str, set[str]] = {}
     for task in chained:
@@ -425,7 +430,7 @@ def test_warm_start_chains_link_each_point_to_its_nearest_earlier_neighbour() ->
 @pytest.mark.slow
 def test_collocation_point_warm_started_from_its_neighbours_cached_solution() -> None:
     from gaitfsr.fsr.ocp.collocation import solution_from_warm_arrays
-    from gaitfsr.fsr.sweep import solve_point
+    from gaitfsr.fsr.sweep.engine import solve_point
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
     settings = SweepSettings(positions_nd=(-1.25, -1.0), limits=(Limit.UPPER,))
@@ -479,8 +484,8 @@ def test_sweep_refines_a_poorer_local_optimum_from_its_other_neighbour(tmp_path:
 
 
 def test_perturbed_anchors_also_start_from_the_unperturbed_anchor_of_the_same_body() -> None:
-    from gaitfsr.fsr.grid import ANCHOR_X_ND
-    from gaitfsr.fsr.sweep import SEED_AND_GUESSES, STARTS
+    from gaitfsr.fsr.points.grid import ANCHOR_X_ND
+    from gaitfsr.fsr.sweep.engine import SEED_AND_GUESSES, STARTS
 
     named = {c.name: c for c in thesis_conditions()}
     tall = BodySpec(height_m=1.9)
@@ -525,7 +530,7 @@ def test_perturbed_anchors_also_start_from_the_unperturbed_anchor_of_the_same_bo
 def test_seeded_anchor_keeps_the_more_extreme_of_seed_and_guesses() -> None:
     """A soft-contact anchor seeded by the strict unperturbed anchor (other layout: one
     more control, started at zero) solves from both starts and keeps the more extreme."""
-    from gaitfsr.fsr.sweep import solve_point
+    from gaitfsr.fsr.sweep.engine import solve_point
 
     named = {c.name: c for c in thesis_conditions()}
     settings = SweepSettings(
@@ -546,14 +551,14 @@ def test_seeded_anchor_keeps_the_more_extreme_of_seed_and_guesses() -> None:
 
 
 def _coarse_options() -> dict[str, Any]:
-    from gaitfsr.fsr.sweep import collocation_options
+    from gaitfsr.fsr.sweep.engine import collocation_options
 
     return collocation_options(n_intervals=10)
 
 
 def test_points_csv_says_which_start_a_seeded_anchor_kept() -> None:
-    from gaitfsr.fsr.cache import PointRecord
-    from gaitfsr.fsr.sweep import PointRef, point_rows
+    from gaitfsr.fsr.sweep.cache import PointRecord
+    from gaitfsr.fsr.sweep.engine import PointRef, point_rows
 
     def row(result: dict[str, Any]) -> str:
         ref = PointRef("c", Limit.UPPER, -1.25, "k")

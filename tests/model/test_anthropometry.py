@@ -76,7 +76,7 @@ def test_one_body_range_for_every_reader_and_command(
     from gaitfsr import cohort_run
     from gaitfsr.assess import body_values
     from gaitfsr.cli.mocap_cmd import subject_for
-    from gaitfsr.fsr.conditions import load_conditions
+    from gaitfsr.fsr.sweep.conditions import load_conditions
     from gaitfsr.mocap import c3d
     from gaitfsr.mocap.trial import Subject
     from gaitfsr.model import anthropometry

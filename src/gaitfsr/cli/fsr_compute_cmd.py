@@ -212,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
-    from gaitfsr.fsr.executors import default_workers
+    from gaitfsr.fsr.sweep.executors import default_workers
 
     workers = max(1, min(default_workers(), len(limits))) if args.workers is None else args.workers
     if workers < 1:

@@ -16,11 +16,10 @@ from pathlib import Path
 
 from gaitfsr.cli.common import add_json_flag, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
-from gaitfsr.fsr.cache import PointCache, PointStatus
-from gaitfsr.fsr.conditions import resolve_conditions
-from gaitfsr.fsr.executors import make_executor
 from gaitfsr.fsr.region import ANCHOR_NOTES
-from gaitfsr.fsr.sweep import (
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.sweep.conditions import resolve_conditions
+from gaitfsr.fsr.sweep.engine import (
     DEFAULT_POSITIONS_ND,
     SolverName,
     SweepSettings,
@@ -28,6 +27,7 @@ from gaitfsr.fsr.sweep import (
     run_sweep,
     write_outputs,
 )
+from gaitfsr.fsr.sweep.executors import make_executor
 from gaitfsr.jsonio import require_writable
 
 

@@ -1,7 +1,7 @@
 """A sweep's output directory as a source of FSR limits (``fsr_limits(..., source=DIR)``).
 
 :class:`ComputedSource` implements the :class:`gaitfsr.fsr.tables.LimitSource` protocol
-over the ``table1.csv`` and ``table2.csv`` a sweep wrote (``fsr/sweep.py``):
+over the ``table1.csv`` and ``table2.csv`` a sweep wrote (``fsr/sweep/engine.py``):
 
 * at a condition the sweep computed, it returns that condition's own Table 1 rows (the
   Eq. 3.5 fits), exactly;
@@ -11,7 +11,7 @@ over the ``table1.csv`` and ``table2.csv`` a sweep wrote (``fsr/sweep.py``):
 * unperturbed walking (f = 0 or A = 0) uses the computed unperturbed row when there is
   one, else the Eq. 3.6 model at that point (with the range warning).
 
-``family`` chooses which contact variants count (:class:`gaitfsr.fsr.sweep.Family`):
+``family`` chooses which contact variants count (:class:`gaitfsr.fsr.sweep.engine.Family`):
 ``soft-where-needed`` (default; soft-penalty rows stand in where the BOS exceeds g, and a
 warning says so) or ``strict`` (such conditions have no limits). A directory holding
 several bodies needs ``body`` (the label in ``table1.csv``'s ``body`` column).
@@ -28,7 +28,7 @@ from pathlib import Path
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.sweep import TABLE1_CSV, TABLE2_CSV, Family
+from gaitfsr.fsr.sweep.engine import TABLE1_CSV, TABLE2_CSV, Family
 from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.model.perturbation import PerturbationKind
 

@@ -83,8 +83,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointStatus
-from gaitfsr.fsr.executors import Outcome
+from gaitfsr.fsr.sweep.cache import PointStatus
+from gaitfsr.fsr.sweep.executors import Outcome
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
@@ -1146,8 +1146,8 @@ def _evaluate_padded(
 
 
 def solve_point_spec(spec: Mapping[str, Any]) -> Outcome:
-    """The sweep's task function for ``solver = evolutionary`` (``fsr/sweep.py``)."""
-    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
+    """The sweep's task function for ``solver = evolutionary`` (``fsr/sweep/engine.py``)."""
+    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     body = body_from_spec(spec["body"])
     perturbation = perturbation_from_spec(spec["perturbation"])

@@ -26,9 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.fit import LimitFit, fit_region_limit
-from gaitfsr.fsr.grid import sweep_order
 from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
@@ -45,6 +43,8 @@ from gaitfsr.fsr.ocp.problem import (
     base_expression,
 )
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.points.audit import more_extreme, suspect_points
+from gaitfsr.fsr.points.grid import sweep_order
 from gaitfsr.interrupts import call_interruptibly, ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
@@ -571,7 +571,7 @@ def compute_fsr(
     can reach, and perturbations whose downward acceleration exceeds g (with the hard
     reaction constraint), come back as ``infeasible`` points with the reason.
     ``refine``: re-solve each point that looks like a poorer local optimum than its
-    neighbours (:func:`gaitfsr.fsr.audit.suspect_points`) from each solved neighbour, and
+    neighbours (:func:`gaitfsr.fsr.points.audit.suspect_points`) from each solved neighbour, and
     keep the most extreme swing found (up to :data:`REFINE_ROUNDS` rounds; a smooth region
     costs nothing extra; in grids of three or four positions, interior points are judged by
     the chord of their neighbours).
@@ -721,7 +721,7 @@ def _limits_in_processes(
     import queue as queue_module
     from concurrent.futures.process import BrokenProcessPool
 
-    from gaitfsr.fsr.executors import process_context
+    from gaitfsr.fsr.sweep.executors import process_context
 
     context = process_context()
     reported: dict[Limit, list[FSRPoint]] = {limit: [] for limit in lims}

@@ -26,13 +26,12 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointStatus
-from gaitfsr.fsr.conditions import Condition
-from gaitfsr.fsr.executors import TaskExecutor, TaskFunction
 from gaitfsr.fsr.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.sweep import (
+from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.sweep.conditions import Condition
+from gaitfsr.fsr.sweep.engine import (
     ConditionLimitFit,
     PointRow,
     SweepSettings,
@@ -40,6 +39,7 @@ from gaitfsr.fsr.sweep import (
     run_sweep,
     solve_point,
 )
+from gaitfsr.fsr.sweep.executors import TaskExecutor, TaskFunction
 from gaitfsr.model.perturbation import PerturbationKind
 
 FloatArray = npt.NDArray[np.float64]

@@ -1,9 +1,9 @@
 """FSR sweeps over conditions, one cached task per boundary point (thesis Tables 1-2).
 
-A sweep takes conditions (``fsr/conditions.py``: perturbation x body x contact mode) and
+A sweep takes conditions (``fsr/sweep/conditions.py``: perturbation x body x contact mode) and
 a grid of positions; each condition x limit x x_nd is an independent task
-(:mod:`gaitfsr.fsr.cache`), so a sweep resumes after an interruption and scales out
-(:mod:`gaitfsr.fsr.executors`). After the points, :func:`condition_fits` fits Eq. 3.5 per
+(:mod:`gaitfsr.fsr.sweep.cache`), so a sweep resumes after an interruption and scales out
+(:mod:`gaitfsr.fsr.sweep.executors`). After the points, :func:`condition_fits` fits Eq. 3.5 per
 condition (Table 1's layout) and :func:`kind_models` Eq. 3.6 across the conditions of
 each kind (Table 2's layout); :func:`write_outputs` writes them as CSV.
 """
@@ -24,8 +24,12 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError, Interrupted
-from gaitfsr.fsr.audit import more_extreme, suspect_points
-from gaitfsr.fsr.cache import (
+from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
+from gaitfsr.fsr.points.audit import more_extreme, suspect_points
+from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
+from gaitfsr.fsr.region import ANCHOR_NOTES
+from gaitfsr.fsr.sweep.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
     PointCache,
@@ -34,16 +38,12 @@ from gaitfsr.fsr.cache import (
     Task,
     canonical,
 )
-from gaitfsr.fsr.conditions import (
+from gaitfsr.fsr.sweep.conditions import (
     Condition,
     ContactMode,
     perturbation_spec,
 )
-from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
-from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
-from gaitfsr.fsr.grid import sweep_order, warm_start_sources
-from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
-from gaitfsr.fsr.region import ANCHOR_NOTES
+from gaitfsr.fsr.sweep.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
 
@@ -71,11 +71,11 @@ class SweepSettings:
     solver: SolverName = SolverName.COLLOCATION
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     #: Collocation only: each point (but the first of each condition and limit)
-    #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.grid`), as
+    #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.points.grid`), as
     #: :func:`~gaitfsr.fsr.region.compute_fsr` does; False solves every point cold.
     warm_starts: bool = True
     #: With warm starts: re-solve points that look like poorer local optima than their
-    #: neighbours (:mod:`gaitfsr.fsr.audit`) from each neighbour, as further cached tasks,
+    #: neighbours (:mod:`gaitfsr.fsr.points.audit`) from each neighbour, as further cached tasks,
     #: and report the most extreme swing found.
     refine: bool = True
     #: With warm starts: the first point of a perturbed condition's chain is solved both
@@ -475,7 +475,6 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
     outcome, for the points that start from it.
     """
-    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
     from gaitfsr.fsr.ocp.collocation import (
         HermiteSimpson,
         SolverOptions,
@@ -491,6 +490,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         solve_boundary_point,
         solve_boundary_point_seeded,
     )
+    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value

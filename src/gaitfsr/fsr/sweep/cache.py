@@ -1,6 +1,6 @@
 """On-disk cache of FSR boundary points: one JSON file per point, keyed by a content hash.
 
-A sweep (``fsr/sweep.py``) is a list of independent tasks, one per boundary point
+A sweep (``fsr/sweep/engine.py``) is a list of independent tasks, one per boundary point
 (condition x limit x x_nd). Each task's *spec* is a JSON-able mapping holding everything
 that determines its answer: the body, the perturbation, the grid point, the limit, the
 solver settings, and :data:`FORMULATION_VERSION`. The cache key is the SHA-256 of the

@@ -5,7 +5,7 @@
 * :class:`DaskTaskExecutor` sends the same tasks to an existing Dask distributed cluster
   (``--scheduler tcp://HOST:PORT``) or to a ``LocalCluster`` it starts (``--dask-local N``).
 
-:func:`run_tasks` is the one loop over them: it asks the cache (``fsr/cache.py``) which
+:func:`run_tasks` is the one loop over them: it asks the cache (``fsr/sweep/cache.py``) which
 tasks are still to do, submits those, stores every finished record as it arrives (workers
 that share the cache's file system store it themselves the moment they finish, so a sweep
 killed at any instant loses at most the points being computed), and shows a rich progress
@@ -40,7 +40,7 @@ from typing import Any, Protocol, Self
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointRecord, PointStatus, Task, _utc_now
+from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, PointStatus, Task, _utc_now
 from gaitfsr.interrupts import ignore_sigint, sigint_ignored, terminate_workers
 
 

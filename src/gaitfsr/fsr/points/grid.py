@@ -1,7 +1,7 @@
 """The order in which a limit's positions are solved, and which one each starts from.
 
 One definition for :func:`gaitfsr.fsr.region.compute_fsr` (one process, warm-starting
-each point from the nearest solved one) and for sweeps (:mod:`gaitfsr.fsr.sweep`, where
+each point from the nearest solved one) and for sweeps (:mod:`gaitfsr.fsr.sweep.engine`, where
 each point is a cached task that names the task it warm-starts from).
 """
 

@@ -1,0 +1,1 @@
+"""One boundary point and the chain of points along a limit (thesis §3.3.1)."""
