@@ -24,7 +24,7 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def _thesis(limit: str, x: np.ndarray) -> np.ndarray:
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     poly = table2()[PerturbationKind.VERTICAL].polynomial(limit, 0.0, 0.0)
@@ -37,7 +37,7 @@ GOAL_POSITIONS_ND = (-2.0, -1.5, -1.0)
 def _goal_distances(result: object) -> dict[object, float]:
     """Largest distance of each limit from its published band at GOAL_POSITIONS_ND."""
     from gaitfsr.fsr.ocp.problem import Limit
-    from gaitfsr.fsr.tables import published_limits
+    from gaitfsr.fsr.published.tables import published_limits
 
     yang = {
         round(p.x_nd, 2): p.v_nd

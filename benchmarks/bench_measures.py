@@ -4,7 +4,7 @@ naive reference, same run.
 - ``trial measures``: :func:`compute_trial_measures` on 100 steps of ~0.55 s at 100 Hz
   (ExFSR M_L/M_U with exact distances, toe-off inclusion, XCOM b_min, GCT/SPP
   variability). Target: well under 50 ms.
-- ``exact distance``: the vectorized closed-form cubic roots of ``gaitfsr.fsr.limits``
+- ``exact distance``: the vectorized closed-form cubic roots of ``gaitfsr.fsr.published.limits``
   against a naive per-sample reference (numpy's companion-matrix ``np.roots`` for each
   sample), both giving M_L and M_U of the same trial; the two must agree.
 """
@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from benchmarks.common import Result, best_of
-from gaitfsr.fsr.limits import PolynomialLimit
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.limits import PolynomialLimit
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
 from gaitfsr.measures.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.measures.trial_measures import compute_trial_measures

@@ -7,7 +7,7 @@ markers.
 
 The published columns are the papers' values at the grid's positions, in this package's
 coordinates, as packaged in ``gaitfsr/data/published_limits.csv`` (sources and
-conversions there; :func:`gaitfsr.fsr.tables.published_limits`).
+conversions there; :func:`gaitfsr.fsr.published.tables.published_limits`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitfsr.fsr.tables import published_limits, table2
+from gaitfsr.fsr.published.tables import published_limits, table2
 from gaitfsr.model.perturbation import PerturbationKind
 
 RESULT = Path(__file__).resolve().parent / "out" / "fsr_unperturbed.json"

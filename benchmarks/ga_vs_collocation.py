@@ -162,7 +162,7 @@ def collocation_records(cache: Path) -> dict[str, Any]:
 
 def thesis_values() -> dict[str, dict[str, dict[float, float]]]:
     """Table 2 at f = A = 0, both fits: {kind: {limit: {x_nd: v_nd}}}."""
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     out: dict[str, dict[str, dict[float, float]]] = {}

@@ -6,7 +6,7 @@ contact, and the soft-penalty rows of the conditions beyond g):
 
 - the computed Eq. 3.5 rows beside the thesis's Table 1 rows;
 - the mean |v_computed - v_thesis| over the solved points with x_nd in [-2, 0], per limit
-  (``computed_source.thesis_comparison``);
+  (``published.compare.thesis_comparison``);
 - the region's width: the mean of upper - lower over the positions where both solved;
 - whether the width shrinks with f and with A, per kind.
 
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitfsr.fsr.computed_source import thesis_comparison
-from gaitfsr.fsr.tables import table1
+from gaitfsr.fsr.published.compare import thesis_comparison
+from gaitfsr.fsr.published.tables import table1
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -272,7 +272,7 @@ def test_margin_of_stability_figure_shows_the_mean() -> None:
 def test_exfsr_strip_draws_every_step_and_marks_the_ones_outside() -> None:
     import numpy as np
 
-    from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
+    from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
     from gaitfsr.measures.exfsr import extended_fsr
     from gaitfsr.measures.states import Side, StepState
     from gaitfsr.report.assess_figures import exfsr_strip_figure

@@ -37,9 +37,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import ComputationError, InputError, InputWarning
-from gaitfsr.fsr.fit import fit_region_limit
-from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.published.fit import fit_region_limit
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import TrialMeasures
@@ -547,7 +547,7 @@ def limits_resolver(
     ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
     own toe-off box).
     """
-    from gaitfsr.fsr.tables import TABLE2_SOURCE
+    from gaitfsr.fsr.published.tables import TABLE2_SOURCE
     from gaitfsr.measures.trial_measures import limits_for_condition
 
     if spec.choice is FSRChoice.SUBJECT:
@@ -624,7 +624,7 @@ def subject_limits(
     is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
     toe-off state) is unchanged.
     """
-    from gaitfsr.fsr.limits import PolynomialLimit
+    from gaitfsr.fsr.published.limits import PolynomialLimit
     from gaitfsr.model.anthropometry import winter
 
     body = winter(height_m, mass_kg, strength)

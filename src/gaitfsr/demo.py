@@ -141,8 +141,8 @@ def unperturbed_fsr(
     out_dir: Path, positions_nd: tuple[float, ...], n_intervals: int
 ) -> dict[str, Any]:
     """One unperturbed FSR by collocation for the thesis's body, beside Table 2's."""
+    from gaitfsr.fsr.published.tables import fsr_limits
     from gaitfsr.fsr.region import compute_fsr
-    from gaitfsr.fsr.tables import fsr_limits
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION, PerturbationKind
 
@@ -233,7 +233,7 @@ def run_demo(
 def write_demo_report(result: DemoResult, path: Path) -> Path:
     """The demo's own page: what ran, the cohort (Fig. 12, Table 4), the unperturbed FSR
     against Table 2, and where each trial's report is. Self-contained like every report."""
-    from gaitfsr.fsr.tables import fsr_limits
+    from gaitfsr.fsr.published.tables import fsr_limits
     from gaitfsr.model.perturbation import PerturbationKind
     from gaitfsr.report.assess_figures import fsr_comparison_figure
     from gaitfsr.report.html import (

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from gaitfsr.cli import main
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.tables import fsr_limits
 
 
 def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

@@ -11,12 +11,13 @@ import pytest
 from test_sweep import _true_coefficients, fake_point
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.computed_source import ComputedSource, computed_limits
+from gaitfsr.fsr.published.compare import computed_limits
+from gaitfsr.fsr.published.computed_source import ComputedSource
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.fsr.sweep.conditions import thesis_conditions
 from gaitfsr.fsr.sweep.engine import Family, SweepSettings, run_sweep, write_outputs
 from gaitfsr.fsr.sweep.executors import SerialExecutor
-from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.model.perturbation import PerturbationKind
 
 
@@ -139,7 +140,7 @@ def thesis_shifted_point(spec):  # type: ignore[no-untyped-def]
 
 
 def test_thesis_comparison(tmp_path: Path) -> None:
-    from gaitfsr.fsr.computed_source import thesis_comparison
+    from gaitfsr.fsr.published.compare import thesis_comparison
 
     conditions = [c for c in thesis_conditions() if c.contact.value == "strict"][:5]
     result = run_sweep(

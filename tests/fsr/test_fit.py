@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.fit import fit_condition_model, fit_limit
+from gaitfsr.fsr.published.fit import fit_condition_model, fit_limit
 
 #: Thesis Table 2 at f = A = 0 (the unperturbed limits), (a1, a2, a3).
 THESIS_LOWER = (-0.040, -0.304, -0.263)

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from gaitfsr.fsr.fit import LimitFit
 from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.published.fit import LimitFit
+from gaitfsr.fsr.published.tables import published_limits
 from gaitfsr.fsr.region import FSRPoint, FSRResult, PointStatus
-from gaitfsr.fsr.tables import published_limits
 from gaitfsr.report.fsr_figure import fsr_figure
 
 

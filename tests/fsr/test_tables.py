@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import EnvelopeLimit, PolynomialLimit
-from gaitfsr.fsr.tables import (
+from gaitfsr.fsr.published.limits import EnvelopeLimit, PolynomialLimit
+from gaitfsr.fsr.published.tables import (
     TABLE1_SOURCE,
     fsr_limits,
     least_squares_table2,

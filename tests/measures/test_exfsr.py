@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from measures_builders import make_states, make_step, walking_trial
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import (
     exfsr_measures,
     extended_fsr,

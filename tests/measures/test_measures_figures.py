@@ -11,7 +11,7 @@ from matplotlib.collections import PathCollection
 from measures_builders import walking_trial
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.cohort import Condition, Group, ParticipantRecord
 from gaitfsr.measures.exfsr import extended_fsr, step_margin
 from gaitfsr.report.measures_figures import (

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from measures_builders import make_states, make_step, walking_trial
 
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
 from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.measures.trial_measures import MEASURE_UNITS, compute_trial_measures

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.published.limits import FSRLimits
+from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.steps import step_states

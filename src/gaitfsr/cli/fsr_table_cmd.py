@@ -11,8 +11,8 @@ from rich.table import Table
 
 from gaitfsr.cli.common import add_json_flag, emit_json
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
-from gaitfsr.fsr.tables import SOURCES, TABLE1_SOURCE, TABLE2_SOURCE, fsr_limits
+from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
+from gaitfsr.fsr.published.tables import SOURCES, TABLE1_SOURCE, TABLE2_SOURCE, fsr_limits
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -1181,8 +1181,8 @@ def compute_fsr_evolutionary(
     Eq. 3.5 fits, the inputs); ``formulation`` (an ``FSRFormulation``) supplies the shared
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
-    from gaitfsr.fsr.fit import LimitFit, fit_region_limit
     from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
+    from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
     from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, FSRPoint, FSRResult
     from gaitfsr.fsr.region import PointStatus as RegionStatus
 

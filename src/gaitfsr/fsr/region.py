@@ -2,7 +2,7 @@
 
 ``compute_fsr(body, perturbation, positions, ...)`` solves one boundary-point problem
 (:mod:`gaitfsr.fsr.ocp.problem`) per position and limit, warm-starting each from its solved
-neighbour, and fits Eq. 3.5 to each limit (:mod:`gaitfsr.fsr.fit`). Every point carries a
+neighbour, and fits Eq. 3.5 to each limit (:mod:`gaitfsr.fsr.published.fit`). Every point carries a
 status: ``solved`` (with ``v_nd``), ``infeasible`` (with the reason) or ``failed`` (with
 the solver's own message); a point that is not solved is never reported as a number.
 
@@ -26,7 +26,6 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
@@ -45,6 +44,7 @@ from gaitfsr.fsr.ocp.problem import (
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.points.audit import more_extreme, suspect_points
 from gaitfsr.fsr.points.grid import sweep_order
+from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
 from gaitfsr.interrupts import call_interruptibly, ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters

@@ -44,7 +44,7 @@ import numpy.typing as npt
 
 from gaitfsr.assess import relabel, step_rows
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.measures.states import PerturbationCondition, StepStates
 from gaitfsr.measures.trial_measures import compute_trial_measures
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, KinematicDetector

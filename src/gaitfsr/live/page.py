@@ -20,7 +20,7 @@ from urllib.parse import parse_qs, urlparse
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.jsonio import to_json
 
 #: x_nd range of the Fig. 9 view: behind the heel to ahead of the toe.

@@ -25,7 +25,7 @@ from gaitfsr.assess import (
     limits_resolver,
 )
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.jsonio import to_json
 from gaitfsr.live.engine import DEFAULT_LIVE, LiveProcessor, LiveSettings, StepOutput
 from gaitfsr.live.lsl import (

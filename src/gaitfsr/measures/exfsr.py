@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import (
+from gaitfsr.fsr.published.limits import (
     EnvelopeLimit,
     EnvelopeMode,
     FSRLimits,

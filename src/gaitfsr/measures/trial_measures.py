@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.fsr.tables import TABLE2_SOURCE, LimitSource, fsr_limits, resolve_source
+from gaitfsr.fsr.published.limits import FSRLimits
+from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, fsr_limits, resolve_source
 from gaitfsr.measures.exfsr import ExFSRMeasures, exfsr_measures
 from gaitfsr.measures.states import ExcludedStep, PerturbationCondition, StepStates
 from gaitfsr.measures.variability import Strides, strides_from_steps, variability_summary

@@ -25,7 +25,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.measures.exfsr import ExFSR
 from gaitfsr.measures.states import PerturbationCondition, StepState, StepStates
 from gaitfsr.model.perturbation import PerturbationKind

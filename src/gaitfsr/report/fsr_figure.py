@@ -24,7 +24,7 @@ Curve = Callable[[FloatArray], FloatArray]
 
 def thesis_unperturbed_references() -> dict[str, tuple[Curve, Curve]]:
     """The thesis's Table 2 at f = A = 0: {label: (lower(x), upper(x))}, both kinds."""
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     out: dict[str, tuple[Curve, Curve]] = {}
@@ -101,7 +101,7 @@ def fsr_figure(
 
 
 def _draw_published(ax: Any) -> None:
-    from gaitfsr.fsr.tables import published_limits
+    from gaitfsr.fsr.published.tables import published_limits
 
     by_source: dict[str, list[tuple[float, float]]] = {}
     for point in published_limits():

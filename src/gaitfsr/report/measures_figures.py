@@ -21,7 +21,12 @@ import numpy.typing as npt
 from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import EnvelopeLimit, FSRLimits, PolynomialLimit, quadratic_distance
+from gaitfsr.fsr.published.limits import (
+    EnvelopeLimit,
+    FSRLimits,
+    PolynomialLimit,
+    quadratic_distance,
+)
 from gaitfsr.measures.cohort import (
     Condition,
     Group,

@@ -47,7 +47,7 @@ def _amplitude_label(row: dict[str, str]) -> str:
 
 
 def _thesis_rows() -> dict[tuple[str, float, float], dict[str, tuple[float, float, float]]]:
-    from gaitfsr.fsr.tables import table1
+    from gaitfsr.fsr.published.tables import table1
 
     out: dict[tuple[str, float, float], dict[str, tuple[float, float, float]]] = {}
     for r in table1():

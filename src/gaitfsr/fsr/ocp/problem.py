@@ -46,6 +46,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.fsr.ocp.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
+from gaitfsr.fsr.ocp.limit import Limit as Limit  # part of the problem's API
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
@@ -63,22 +64,6 @@ _CSE = {"cse": True}
 
 NQ, NJ = N_COORDINATES, N_JOINTS
 N_X = 2 * NQ + NJ
-
-
-class Limit(Enum):
-    """Which FSR limit: backward (lower, Eq. 3.3) or forward (upper, Eq. 3.4) loss of balance."""
-
-    LOWER = "lower"
-    UPPER = "upper"
-
-    @classmethod
-    def parse(cls, name: str | Limit) -> Limit:
-        if isinstance(name, Limit):
-            return name
-        for m in cls:
-            if m.value == str(name).strip().lower():
-                return m
-        raise InputError(f"unknown limit {name!r}; choose 'lower' or 'upper'")
 
 
 class TerminalRest(Enum):

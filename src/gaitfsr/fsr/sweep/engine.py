@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError, Interrupted
-from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.points.audit import more_extreme, suspect_points
 from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
+from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
 from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.fsr.sweep.cache import (
     FORMULATION_VERSION,
@@ -44,6 +44,14 @@ from gaitfsr.fsr.sweep.conditions import (
     perturbation_spec,
 )
 from gaitfsr.fsr.sweep.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
+from gaitfsr.fsr.sweep.layout import (
+    CONDITIONS_CSV,
+    MANIFEST_JSON,
+    POINTS_CSV,
+    TABLE1_CSV,
+    TABLE2_CSV,
+    Family,
+)
 from gaitfsr.jsonio import atomic_write_text
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
 
@@ -303,18 +311,6 @@ def condition_fits(
                 note = f"no fit: {len(solved)} solved point(s) ({exc})"
             out.append(ConditionLimitFit(condition, limit, fit, len(solved), n_inf, n_fail, note))
     return out
-
-
-class Family(Enum):
-    """Which contact variants an Eq. 3.6 model is fitted over (Table 2's layout).
-
-    ``strict``: only strict rows (conditions beyond g drop out as infeasible).
-    ``soft-where-needed``: strict rows, and the soft row where the strict one is missing
-    because the BOS exceeds g: closest to the thesis, which penalized throughout.
-    """
-
-    STRICT = "strict"
-    SOFT_WHERE_NEEDED = "soft-where-needed"
 
 
 @dataclass(frozen=True, slots=True)
@@ -709,12 +705,6 @@ def _refine_rows(
 
 
 # --------------------------------------------------------------------------- outputs
-
-POINTS_CSV = "points.csv"
-TABLE1_CSV = "table1.csv"
-TABLE2_CSV = "table2.csv"
-CONDITIONS_CSV = "conditions.csv"
-MANIFEST_JSON = "sweep.json"
 
 TABLE1_COLUMNS = (
     "condition", "kind", "frequency_hz", "amplitude_m", "amplitude_rad", "amplitude_deg",

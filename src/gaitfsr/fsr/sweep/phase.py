@@ -12,7 +12,7 @@ reports
 * a *worst-phase FSR*: the intersection over phases, the highest lower limit and the
   lowest upper limit at each x_nd. A point where any phase is infeasible is infeasible
   in the worst case. It is given both point-wise (with its own Eq. 3.5 fit) and as the
-  envelope of the per-phase Eq. 3.5 polynomials (an :class:`~gaitfsr.fsr.limits.FSRLimits`
+  envelope of the per-phase Eq. 3.5 polynomials (an :class:`~gaitfsr.fsr.published.limits.FSRLimits`
   usable wherever limits are).
 """
 
@@ -26,9 +26,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.fit import LimitFit, fit_region_limit
-from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
 from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
+from gaitfsr.fsr.published.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
 from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
 from gaitfsr.fsr.sweep.conditions import Condition
 from gaitfsr.fsr.sweep.engine import (

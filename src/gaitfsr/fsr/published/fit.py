@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.ocp.limit import Limit
 
 FloatArray = npt.NDArray[np.float64]
 

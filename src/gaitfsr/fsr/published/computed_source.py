@@ -1,6 +1,6 @@
 """A sweep's output directory as a source of FSR limits (``fsr_limits(..., source=DIR)``).
 
-:class:`ComputedSource` implements the :class:`gaitfsr.fsr.tables.LimitSource` protocol
+:class:`ComputedSource` implements the :class:`gaitfsr.fsr.published.tables.LimitSource` protocol
 over the ``table1.csv`` and ``table2.csv`` a sweep wrote (``fsr/sweep/engine.py``):
 
 * at a condition the sweep computed, it returns that condition's own Table 1 rows (the
@@ -26,10 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
-from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.sweep.engine import TABLE1_CSV, TABLE2_CSV, Family
-from gaitfsr.fsr.tables import fsr_limits
+from gaitfsr.fsr.ocp.limit import Limit
+from gaitfsr.fsr.published.limits import PolynomialLimit
+from gaitfsr.fsr.sweep.layout import TABLE1_CSV, TABLE2_CSV, Family
 from gaitfsr.model.perturbation import PerturbationKind
 
 #: Relative tolerance for "this is a computed condition".
@@ -69,11 +68,11 @@ class ComputedModel:
         return PolynomialLimit(values[0], values[1], values[2], source=source)
 
 
-def _float(text: str | None) -> float:
+def csv_float(text: str | None) -> float:
     return float(text) if text not in (None, "") else math.nan
 
 
-def _read(path: Path) -> list[dict[str, str]]:
+def read_csv_rows(path: Path) -> list[dict[str, str]]:
     if not path.is_file():
         raise InputError(
             f"FSR source directory {path.parent} has no {path.name}; give the --out directory "
@@ -96,8 +95,8 @@ class ComputedSource:
     def __post_init__(self) -> None:
         directory = Path(self.directory)
         object.__setattr__(self, "directory", directory)
-        table1 = _read(directory / TABLE1_CSV)
-        table2 = _read(directory / TABLE2_CSV)
+        table1 = read_csv_rows(directory / TABLE1_CSV)
+        table2 = read_csv_rows(directory / TABLE2_CSV)
         bodies = sorted({r["body"] for r in table1})
         body = self.body
         if body is None:
@@ -122,14 +121,14 @@ class ComputedSource:
     def _rows(self, table1: list[dict[str, str]], body: str) -> tuple[ComputedRow, ...]:
         by_condition: dict[str, dict[str, dict[str, str]]] = {}
         for r in table1:
-            if r["body"] != body or _float(r.get("phase_deg")) not in (0.0,):
+            if r["body"] != body or csv_float(r.get("phase_deg")) not in (0.0,):
                 continue
             by_condition.setdefault(r["condition"], {})[r["limit"]] = r
         candidates: list[ComputedRow] = []
         for name, limits in by_condition.items():
             any_row = next(iter(limits.values()))
             kind = PerturbationKind.parse(any_row["kind"])
-            amplitude = _float(
+            amplitude = csv_float(
                 any_row["amplitude_rad"]
                 if kind is PerturbationKind.ROTATION
                 else any_row["amplitude_m"]
@@ -137,7 +136,7 @@ class ComputedSource:
             polys: dict[str, PolynomialLimit | None] = {}
             for lim in ("lower", "upper"):
                 entry = limits.get(lim)
-                coeffs = [_float(entry[k]) for k in ("a1", "a2", "a3")] if entry else []
+                coeffs = [csv_float(entry[k]) for k in ("a1", "a2", "a3")] if entry else []
                 polys[lim] = (
                     PolynomialLimit(
                         coeffs[0], coeffs[1], coeffs[2], source=f"{self.name} table1 {name}"
@@ -149,7 +148,7 @@ class ComputedSource:
                 ComputedRow(
                     condition=name,
                     kind=kind,
-                    frequency_hz=_float(any_row["frequency_hz"]),
+                    frequency_hz=csv_float(any_row["frequency_hz"]),
                     amplitude=amplitude,
                     contact=any_row["contact"],
                     exceeds_g=any_row["exceeds_g"] == "True",
@@ -180,7 +179,7 @@ class ComputedSource:
         for r in table2:
             if r["body"] != body or r["family"] != self.family.value:
                 continue
-            bs = [_float(r[k]) for k in ("b1", "b2", "b3", "b4")]
+            bs = [csv_float(r[k]) for k in ("b1", "b2", "b3", "b4")]
             if not all(math.isfinite(v) for v in bs):
                 continue
             key = (r["kind"], r["limit"])
@@ -194,8 +193,8 @@ class ComputedSource:
             kind = PerturbationKind.parse(kind_text)
             members = [spans[c] for c in conditions[(kind_text, limit_text)] if c in spans]
             amp_key = "amplitude_rad" if kind is PerturbationKind.ROTATION else "amplitude_m"
-            fs = [_float(m["frequency_hz"]) for m in members]
-            amps = [_float(m[amp_key]) for m in members]
+            fs = [csv_float(m["frequency_hz"]) for m in members]
+            amps = [csv_float(m[amp_key]) for m in members]
             out.append(
                 ComputedModel(
                     kind,
@@ -280,95 +279,4 @@ def _range_warnings(
             f"{model.kind.value} amplitude {amplitude:g} {unit} is beyond the computed range "
             f"[{lo_a:g}, {hi_a:g}] {unit} of {directory}: its Eq. 3.6 model is extrapolated"
         )
-    return out
-
-
-def computed_limits(
-    directory: str | Path,
-    kind: PerturbationKind | str,
-    frequency_hz: float,
-    amplitude_m: float | None = None,
-    amplitude_rad: float | None = None,
-    family: Family | str = Family.SOFT_WHERE_NEEDED,
-    body: str | None = None,
-) -> FSRLimits:
-    """``fsr_limits`` from a sweep directory: its rows at computed conditions, else Eq. 3.6."""
-    fam = family if isinstance(family, Family) else Family(str(family))
-    source = ComputedSource(Path(directory), fam, body)
-    return fsr_limits(kind, frequency_hz, amplitude_m, amplitude_rad, source=source)
-
-
-@dataclass(frozen=True, slots=True)
-class ThesisComparison:
-    """A computed condition's solved points against the thesis's limit at the same x_nd."""
-
-    condition: str
-    contact: str
-    limit: str
-    n_points: int
-    mean_abs_difference_nd: float
-    mean_difference_nd: float
-    thesis_source: str
-
-
-def thesis_comparison(
-    directory: str | Path, x_range_nd: tuple[float, float] = (-2.0, 0.0)
-) -> list[ThesisComparison]:
-    """Per condition and limit: mean |v_computed - v_thesis| over the solved points with
-    x_nd in ``x_range_nd`` (feasible points only), and the signed mean (computed - thesis).
-
-    The thesis's limit is its Table 1 row at the same condition; for the unperturbed
-    condition, which Table 1 lacks, Table 2 at f = A = 0 (the intersection of the two
-    kinds, as ``fsr_limits('none')`` gives it).
-    """
-    import numpy as np
-
-    root = Path(directory)
-    points = _read(root / "points.csv")
-    conditions = {r["condition"]: r for r in _read(root / "conditions.csv")}
-    out = []
-    for name, cond in conditions.items():
-        kind = PerturbationKind.parse(cond["kind"])
-        f = _float(cond["frequency_hz"])
-        try:
-            if kind is PerturbationKind.NONE:
-                ref = fsr_limits("none", 0.0)
-            elif kind is PerturbationKind.VERTICAL:
-                ref = fsr_limits(
-                    kind, f, amplitude_m=_float(cond["amplitude_m"]), source="thesis-table1"
-                )
-            elif kind is PerturbationKind.ROTATION:
-                ref = fsr_limits(
-                    kind, f, amplitude_rad=_float(cond["amplitude_rad"]), source="thesis-table1"
-                )
-            else:
-                continue
-        except InputError:
-            continue  # no thesis row at this condition
-        for limit in ("lower", "upper"):
-            mine = [
-                p
-                for p in points
-                if p["condition"] == name
-                and p["limit"] == limit
-                and p["status"] == "solved"
-                and x_range_nd[0] <= float(p["x_nd"]) <= x_range_nd[1]
-            ]
-            if not mine:
-                continue
-            x = np.array([float(p["x_nd"]) for p in mine])
-            v = np.array([float(p["v_nd"]) for p in mine])
-            curve = ref.lower if limit == "lower" else ref.upper
-            diff = v - curve.value(x)
-            out.append(
-                ThesisComparison(
-                    name,
-                    cond["contact"],
-                    limit,
-                    int(x.size),
-                    float(np.mean(np.abs(diff))),
-                    float(np.mean(diff)),
-                    ref.source,
-                )
-            )
     return out

@@ -29,7 +29,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
+from gaitfsr.fsr.published.computed_source import ComputedSource
+from gaitfsr.fsr.published.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
 from gaitfsr.model.perturbation import PerturbationKind
 
 #: The fitted range of Table 2 (thesis §3.3.1: 1-3 Hz, up to 15 cm and 10 deg).
@@ -229,15 +230,13 @@ def range_warnings(
 
 def resolve_source(source: str | os.PathLike[str] | LimitSource) -> LimitSource:
     """A :class:`LimitSource` from a registered name (:data:`SOURCES`), the output
-    directory of a finished ``gaitfsr fsr sweep`` (``fsr/computed_source.py``), or a
+    directory of a finished ``gaitfsr fsr sweep`` (``fsr/published/computed_source.py``), or a
     source object itself."""
     if isinstance(source, str) and source in SOURCES:
         return SOURCES[source]
     if isinstance(source, str | os.PathLike):
         path = Path(source)
         if path.is_dir():
-            from gaitfsr.fsr.computed_source import ComputedSource
-
             return ComputedSource(path)
         raise InputError(
             f"unknown FSR source {str(source)!r}; choose one of: {', '.join(SOURCES)}, "
