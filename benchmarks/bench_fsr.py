@@ -66,14 +66,14 @@ def _goal_distances(result: object) -> dict[object, float]:
 def run() -> list[Result]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
-    from gaitfsr.fsr.region import (
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import (
         DEFAULT_N_INTERVALS,
         DEFAULT_POSITIONS_ND,
-        PointStatus,
-        body_model,
-        compute_fsr,
         solve_boundary_point,
     )
+    from gaitfsr.fsr.points.status import PointStatus
+    from gaitfsr.fsr.region import compute_fsr
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
     from gaitfsr.report.fsr_figure import fsr_figure

@@ -22,7 +22,8 @@ import time
 from pathlib import Path
 
 from benchmarks.common import Result
-from gaitfsr.fsr.sweep.cache import PointCache, PointStatus, Task
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache, Task
 from gaitfsr.fsr.sweep.conditions import thesis_conditions
 from gaitfsr.fsr.sweep.engine import SweepSettings, run_sweep, write_outputs
 from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_task, run_tasks

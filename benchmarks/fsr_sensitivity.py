@@ -35,8 +35,10 @@ import numpy as np
 
 from gaitfsr.fsr.ocp.collocation import CollocationSolution, HermiteSimpson, SolverOptions
 from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS, solve_boundary_point
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.tables import table2
-from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, PointStatus, body_model, solve_boundary_point
 from gaitfsr.jsonio import atomic_write_text, to_json
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION, PerturbationKind

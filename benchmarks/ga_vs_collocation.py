@@ -128,7 +128,8 @@ def ga_record(run: GARun, cache: Path) -> dict[str, Any]:
 
 def collocation_records(cache: Path) -> dict[str, Any]:
     """Collocation at :data:`POSITIONS`, both limits, on the GA's physics (cached)."""
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, compute_fsr
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.region import compute_fsr
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
 

@@ -40,7 +40,7 @@ _LAZY: dict[str, str] = {
     "simulate": "gaitfsr.model.simulate",
     "BatchSimulator": "gaitfsr.model.simulate",
     "compute_fsr": "gaitfsr.fsr.region",
-    "FSRResult": "gaitfsr.fsr.region",
+    "FSRResult": "gaitfsr.fsr.points.result",
     "fsr_limits": "gaitfsr.fsr.published.tables",
     "FSRLimits": "gaitfsr.fsr.published.limits",
     "read_trial": "gaitfsr.mocap.c3d",
@@ -107,9 +107,10 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from gaitfsr.assess import assess_trial
     from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.fsr.points.result import FSRResult
     from gaitfsr.fsr.published.limits import FSRLimits
     from gaitfsr.fsr.published.tables import fsr_limits
-    from gaitfsr.fsr.region import FSRResult, compute_fsr
+    from gaitfsr.fsr.region import compute_fsr
     from gaitfsr.measures.cohort import spearman_table
     from gaitfsr.measures.states import StepStates
     from gaitfsr.measures.trial_measures import TrialMeasures, compute_trial_measures

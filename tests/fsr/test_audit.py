@@ -149,26 +149,26 @@ class _FakeNLP:
 def test_refinement_carries_a_good_optimum_along_a_run_of_poor_points(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from gaitfsr.fsr import region
+    from gaitfsr.fsr.points import policy
 
     truth = dict(zip(X.tolist(), _quadratic(-0.05, -0.25, 0.2).tolist(), strict=True))
     poor = {-0.75, -0.5}  # an upper limit that fell short over two neighbouring points
     sols = {x: _FakeSolution(v - 0.15 if x in poor else v) for x, v in truth.items()}
     points = [
-        region.FSRPoint(x, Limit.UPPER, region.PointStatus.SOLVED, "ok", v_nd=sols[x].v)
+        policy.FSRPoint(x, Limit.UPPER, policy.PointStatus.SOLVED, "ok", v_nd=sols[x].v)
         for x in X.tolist()
     ]
-    monkeypatch.setattr(region, "_initial_v_nd", lambda problem, sol: sol.v)
+    monkeypatch.setattr(policy, "_initial_v_nd", lambda problem, sol: sol.v)
 
     class _Problem:
         limit = Limit.UPPER
 
     nlp = _FakeNLP(truth)
-    region._refine_suspects(nlp, _Problem(), points, dict(sols))  # type: ignore[arg-type]
+    policy._refine_suspects(nlp, _Problem(), points, dict(sols))  # type: ignore[arg-type]
     got = {p.x_nd: p.v_nd for p in points}
     for x, v in truth.items():
         assert got[x] == pytest.approx(v)  # both poor points recovered, the rest untouched
     refined = [p for p in points if "refined" in p.message]
     assert {p.x_nd for p in refined} == poor
-    assert all(p.iterations > 0 and p.status is region.PointStatus.SOLVED for p in refined)
+    assert all(p.iterations > 0 and p.status is policy.PointStatus.SOLVED for p in refined)
     assert {x for x, _ in nlp.calls} <= poor  # smooth points are never re-solved

@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.sweep import cache as cache_mod
-from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, PointStatus, Task, task_key
+from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, Task, task_key
 
 SPEC = {
     "body": {"height_m": 1.8, "mass_kg": 80.0, "strength": "young-male"},

@@ -249,7 +249,7 @@ def test_warm_starts_take_no_second_order_corrections_cold_starts_keep_ipopts() 
 
 
 def test_a_solve_stops_at_the_iteration_limit_it_is_given() -> None:
-    """``max_iter`` per solve (the warm-start budget of region._solve_point): honoured,
+    """``max_iter`` per solve (the warm-start budget of points.policy._solve_point): honoured,
     reported as IPOPT's own status, and the solver's default left as it was."""
     nlp = HermiteSimpson(extreme_velocity_problem("pendulum"), 20)
     guess = flat_guess(-0.5, 1.0, 0.5)

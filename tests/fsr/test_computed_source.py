@@ -116,7 +116,7 @@ SHIFT_ND = 0.05
 def thesis_shifted_point(spec):  # type: ignore[no-untyped-def]
     """Boundary points on the thesis's own Table 1 curves (Table 2 at f=A=0 when
     unperturbed), the lower limit raised by SHIFT_ND."""
-    from gaitfsr.fsr.sweep.cache import PointStatus
+    from gaitfsr.fsr.points.status import PointStatus
     from gaitfsr.fsr.sweep.conditions import perturbation_from_spec
     from gaitfsr.fsr.sweep.executors import Outcome
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.fsr import evolutionary as evo
-from gaitfsr.fsr.sweep.cache import PointStatus
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.model import actuators as act
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.indices import Joint, Segment
@@ -202,7 +202,7 @@ def test_compute_fsr_evolutionary_has_the_collocation_outputs(
     evaluator: evo.SwingEvaluator,
 ) -> None:
     from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
-    from gaitfsr.fsr.region import FSRResult
+    from gaitfsr.fsr.points.result import FSRResult
 
     s = evo.GASettings(population=8, max_generations=1, stall_generations=1)
     result = evo.compute_fsr_evolutionary(

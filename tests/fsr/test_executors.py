@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.sweep.cache import PointCache, PointStatus, Task
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache, Task
 from gaitfsr.fsr.sweep.executors import (
     DaskTaskExecutor,
     ProcessPoolTaskExecutor,

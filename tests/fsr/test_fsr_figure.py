@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 
 from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.points.result import FSRPoint, FSRResult
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit
 from gaitfsr.fsr.published.tables import published_limits
-from gaitfsr.fsr.region import FSRPoint, FSRResult, PointStatus
 from gaitfsr.report.fsr_figure import fsr_figure
 
 

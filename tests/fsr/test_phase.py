@@ -12,7 +12,8 @@ import pytest
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.fsr.sweep.conditions import Condition, perturbation_from_spec
 from gaitfsr.fsr.sweep.engine import SweepSettings
 from gaitfsr.fsr.sweep.executors import Outcome, SerialExecutor

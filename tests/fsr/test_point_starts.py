@@ -1,6 +1,6 @@
 """The order of a boundary point's starts, and the neighbour's iteration budget.
 
-``region._solve_point`` tries the neighbour's solution within
+``policy._solve_point`` tries the neighbour's solution within
 ``SolverOptions.warm_start_max_iter``, then the heuristic guesses, and resumes the
 neighbour's start where it stopped only if nothing else solves. A scripted solver stands
 in for IPOPT so that each branch is exercised exactly; the last test runs the real one.
@@ -14,10 +14,12 @@ from typing import Any
 
 import pytest
 
-from gaitfsr.fsr import region
 from gaitfsr.fsr.ocp.collocation import MAX_ITER_STATUS, SolverOptions
 from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
-from gaitfsr.fsr.region import PointStatus, body_model, solve_boundary_point
+from gaitfsr.fsr.points import policy
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.policy import solve_boundary_point
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION
 
@@ -74,12 +76,12 @@ class FakeProblem:
 
 @pytest.fixture()
 def _no_kinematics(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(region, "_initial_v_nd", lambda problem, sol: -0.1)
+    monkeypatch.setattr(policy, "_initial_v_nd", lambda problem, sol: -0.1)
 
 
 def _run(nlp: ScriptedNLP, neighbour: str | None = "nb", guesses: bool = True) -> Any:
     start = FakeSolution("Solve_Succeeded", 0, neighbour) if neighbour else None
-    point, sol = region._solve_point(nlp, FakeProblem(), -1.0, start, guesses)  # type: ignore[arg-type]
+    point, sol = policy._solve_point(nlp, FakeProblem(), -1.0, start, guesses)  # type: ignore[arg-type]
     return point, sol
 
 

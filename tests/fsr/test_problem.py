@@ -15,7 +15,7 @@ from gaitfsr.fsr.ocp.problem import (
     Limit,
     base_expression,
 )
-from gaitfsr.fsr.region import body_model
+from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.model import actuators as act
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.kinematics import base_vector

@@ -15,15 +15,12 @@ import pytest
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
-from gaitfsr.fsr.region import (
-    SCHEMA_VERSION,
-    FSRResult,
-    PointStatus,
-    body_model,
-    compute_fsr,
-    replay_open_loop,
-    solve_boundary_point,
-)
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.policy import solve_boundary_point
+from gaitfsr.fsr.points.replay import replay_open_loop
+from gaitfsr.fsr.points.result import SCHEMA_VERSION, FSRResult
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.region import compute_fsr
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.indices import Segment
 from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation, vertical

@@ -17,7 +17,10 @@ import pytest
 from gaitfsr.fsr import region
 from gaitfsr.fsr.ocp.collocation import SolverOptions
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
-from gaitfsr.fsr.region import FSRPoint, PointStatus
+from gaitfsr.fsr.points.grid import sweep_order
+from gaitfsr.fsr.points.policy import LimitChain
+from gaitfsr.fsr.points.result import FSRPoint
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION
 
@@ -25,13 +28,13 @@ XS = (-1.5, -1.25, -1.0)
 
 
 @dataclass(frozen=True, slots=True)
-class CrashingJob(region._LimitJob):
+class CrashingJob(LimitChain):
     """Solves nothing: the upper limit 'solves' every point, the lower limit's worker
     reports its first point and then dies as a native crash would (no exception)."""
 
     def solve(self, limit: Limit, model: Any = None, progress: Any = None) -> list[FSRPoint]:
         points = []
-        for x in (self.xs[i] for i in region.sweep_order(self.xs)):
+        for x in (self.xs[i] for i in sweep_order(self.xs)):
             point = FSRPoint(x, limit, PointStatus.SOLVED, "scripted", v_nd=0.1 * x)
             if progress is not None:
                 progress(point)
@@ -61,7 +64,7 @@ def test_a_dead_worker_costs_only_its_unfinished_points() -> None:
 
 
 @dataclass(frozen=True, slots=True)
-class SlowJob(region._LimitJob):
+class SlowJob(LimitChain):
     """Each limit's worker says it started (a file named by its pid), then works for
     20 s and marks its limit finished: unless it is stopped first."""
 

@@ -182,7 +182,9 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 def run(args: argparse.Namespace) -> int:
     from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.points.result import FSRPoint
+    from gaitfsr.fsr.region import compute_fsr
 
     height = require_plausible_height(args.height, "--height")
     mass = require_plausible_mass(args.mass, "--mass")

@@ -16,11 +16,11 @@ from pathlib import Path
 
 from gaitfsr.cli.common import add_json_flag, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
-from gaitfsr.fsr.region import ANCHOR_NOTES
-from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.fsr.sweep.conditions import resolve_conditions
 from gaitfsr.fsr.sweep.engine import (
-    DEFAULT_POSITIONS_ND,
     SolverName,
     SweepSettings,
     default_solver_options,

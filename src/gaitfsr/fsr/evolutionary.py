@@ -83,7 +83,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.sweep.cache import PointStatus
+from gaitfsr.fsr.points.policy import gravity_reason
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.sweep.executors import Outcome
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
@@ -847,14 +848,6 @@ def default_swing_limits(body: BodyParameters) -> SwingLimits:
     return swing_limits_from_formulation(body, THESIS_LITERAL)
 
 
-def gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
-    """Why a strict compressive stance contact is impossible (BOS falls faster than g)."""
-    reason = perturbation.gravity_violation(horizon_s)
-    if reason is None:
-        return None
-    return f"{reason} (run the soft-penalty variant to relax it)"
-
-
 def solve_boundary_point(
     body: BodyParameters,
     perturbation: Perturbation,
@@ -1182,9 +1175,10 @@ def compute_fsr_evolutionary(
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
     from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
+    from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND
+    from gaitfsr.fsr.points.result import FSRPoint, FSRResult
+    from gaitfsr.fsr.points.status import PointStatus as RegionStatus
     from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
-    from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, FSRPoint, FSRResult
-    from gaitfsr.fsr.region import PointStatus as RegionStatus
 
     form = formulation or THESIS_LITERAL
     s = settings or GASettings()

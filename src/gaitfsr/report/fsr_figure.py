@@ -16,7 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.region import FSRResult, PointStatus
+from gaitfsr.fsr.points.result import FSRResult
+from gaitfsr.fsr.points.status import PointStatus
 
 FloatArray = npt.NDArray[np.float64]
 Curve = Callable[[FloatArray], FloatArray]

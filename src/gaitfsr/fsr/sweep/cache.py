@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.jsonio import atomic_open, atomic_write_text, to_plain
 
 #: Version of the boundary-point problem's *definition* (Eq. 3.3-3.4 stated as constraints,
@@ -52,24 +53,6 @@ RECORD_SCHEMA_VERSION = 1
 #: Significant digits kept for floats in a spec before hashing, so that 0.1 + 0.2 and 0.3
 #: (or a grid computed on another machine) hash alike.
 HASH_SIGNIFICANT_DIGITS = 12
-
-
-class PointStatus(Enum):
-    """Outcome of one boundary point (same vocabulary as the collocation solver's FSRPoint)."""
-
-    SOLVED = "solved"
-    INFEASIBLE = "infeasible"
-    FAILED = "failed"
-
-    @classmethod
-    def parse(cls, text: str | PointStatus) -> PointStatus:
-        if isinstance(text, PointStatus):
-            return text
-        for member in cls:
-            if member.value == str(text).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown point status {text!r}; expected one of: {allowed}")
 
 
 def canonical(value: Any) -> Any:

@@ -27,14 +27,14 @@ from gaitfsr.errors import InputError, Interrupted
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.points.audit import more_extreme, suspect_points
 from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
+from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND, REFINE_ROUNDS
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
-from gaitfsr.fsr.region import ANCHOR_NOTES
 from gaitfsr.fsr.sweep.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
     PointCache,
     PointRecord,
-    PointStatus,
     Task,
     canonical,
 )
@@ -53,11 +53,7 @@ from gaitfsr.fsr.sweep.layout import (
     Family,
 )
 from gaitfsr.jsonio import atomic_write_text
-from gaitfsr.model.perturbation import Perturbation, PerturbationKind
-
-#: The boundary-point grid of the collocation issue: x_nd from -2.25 to 0, steps of 0.25.
-DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(x) for x in np.linspace(-2.25, 0.0, 10))
-
+from gaitfsr.model.perturbation import PerturbationKind
 
 # --------------------------------------------------------------------------- tasks
 
@@ -439,7 +435,7 @@ def collocation_options(
     from dataclasses import asdict
 
     from gaitfsr.fsr.ocp.collocation import SolverOptions
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
 
     form = (formulation or FSRFormulation()).to_dict()
     form.pop("toe_reaction")
@@ -480,8 +476,9 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
     from gaitfsr.fsr.ocp.problem import FSRProblem, ReactionConstraint
     from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
-    from gaitfsr.fsr.region import (
-        body_model,
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import (
+        problem_gravity_reason,
         reachable_range_nd,
         solve_boundary_point,
         solve_boundary_point_seeded,
@@ -513,7 +510,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         problem = FSRProblem(
             body, perturbation, ProblemLimit.parse(str(spec["limit"])), dyn, act, form
         )
-        reason = None if soft else _gravity_reason(perturbation, form.duration_bounds_s[1])
+        reason = problem_gravity_reason(problem)
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
         nlp = None if reason else HermiteSimpson(problem.build(), n_intervals, ipopt)
         entry = (problem, nlp, reach, reason)
@@ -549,14 +546,6 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         result["v_nd"] = float(point.v_nd)
     arrays = warm_arrays(point.trajectory) if point.trajectory is not None else None
     return Outcome(PointStatus(point.status.value), result, point.message, arrays)
-
-
-def _gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
-    """Why strict compressive contact is impossible: the BOS falls faster than g."""
-    reason = perturbation.gravity_violation(horizon_s)
-    if reason is None:
-        return None
-    return f"{reason}; the soft-penalty variant of this condition relaxes it"
 
 
 @dataclass(frozen=True, slots=True)
@@ -609,10 +598,6 @@ def run_sweep(
     return SweepResult(
         tuple(conditions), settings, tuple(rows), tuple(fits), tuple(models), summary
     )
-
-
-#: Rounds of refinement tasks (a refined point can help its neighbour in the next round).
-REFINE_ROUNDS = 6
 
 
 def _refine_rows(

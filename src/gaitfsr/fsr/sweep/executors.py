@@ -40,7 +40,8 @@ from typing import Any, Protocol, Self
 import numpy as np
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, PointStatus, Task, _utc_now
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, Task, _utc_now
 from gaitfsr.interrupts import ignore_sigint, sigint_ignored, terminate_workers
 
 

@@ -27,9 +27,10 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
 from gaitfsr.fsr.published.limits import EnvelopeLimit, EnvelopeMode, FSRLimits, PolynomialLimit
-from gaitfsr.fsr.sweep.cache import PointCache, PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.fsr.sweep.conditions import Condition
 from gaitfsr.fsr.sweep.engine import (
     ConditionLimitFit,

@@ -1,0 +1,440 @@
+"""How one boundary point is solved, and a chain of them along one limit (thesis §3.3.1).
+
+One policy for :func:`~gaitfsr.fsr.region.compute_fsr` and for sweeps
+(:mod:`gaitfsr.fsr.sweep.engine`):
+
+* pre-checks: a perturbation whose downward acceleration exceeds g under the hard
+  reaction constraint (:func:`gravity_reason`), a position no toe-off posture reaches
+  (:func:`reachable_range_nd`): ``infeasible`` points with the reason;
+* the starts of one point: a neighbour's solution within ``warm_start_max_iter``, then
+  the heuristic guesses, the neighbour's start resumed if nothing else solves
+  (:func:`solve_boundary_point`); a chain's first point under a perturbation from both
+  the unperturbed solution and the guesses (:func:`solve_boundary_point_seeded`);
+* refinement: suspect points (:mod:`gaitfsr.fsr.points.audit`) re-solved from their
+  neighbours for up to :data:`REFINE_ROUNDS` rounds (:func:`refinement_jobs`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import numpy.typing as npt
+
+from gaitfsr.fsr.ocp.collocation import (
+    MAX_ITER_STATUS,
+    CollocationSolution,
+    HermiteSimpson,
+    SolverOptions,
+)
+from gaitfsr.fsr.ocp.problem import (
+    NQ,
+    FSRFormulation,
+    FSRProblem,
+    Limit,
+    ReactionConstraint,
+    base_expression,
+)
+from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.points.audit import more_extreme, suspect_points
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.grid import sweep_order
+from gaitfsr.fsr.points.result import FSRPoint
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.interrupts import call_interruptibly
+from gaitfsr.model.anthropometry import BodyParameters
+from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
+from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation
+
+FloatArray = npt.NDArray[np.float64]
+
+
+#: The thesis's grid (Fig. 7): x_nd from -2.25 to 0 in steps of 0.25.
+DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(v) for v in np.linspace(-2.25, 0.0, 10))
+#: Mesh intervals of the default transcription (docs/fsr.md: mesh study).
+DEFAULT_N_INTERVALS = 20
+
+
+def reachable_range_nd(problem: FSRProblem) -> tuple[float, float]:
+    """Smallest and largest x_nd a toe-off posture inside the problem's boxes allows.
+
+    Two tiny NLPs over the initial segment angles (left toe on the ground, joint angles in
+    the toe-off box and the range of motion, HAT within its tilt).
+    """
+    q = ca.SX.sym("q", NQ)
+    pts = problem.dynamics.points(q=q, qd=ca.DM.zeros(NQ), base=ca.DM.zeros(6))
+    x_nd = pts["com_minus_toe_lab"][0] / problem.body.foot_length_m
+    phi = ca.mtimes(ca.DM(JOINT_MATRIX), q) + ca.DM(JOINT_OFFSET)
+    jlo, jhi = problem.formulation.toe_off.angle_bounds()
+    rlo, rhi = problem.actuators.range_of_motion_rad()
+    g = ca.vertcat(phi, pts["heel_toe_bos"][1, 3], pts["heel_toe_bos"][1, 2])
+    lbg = np.concatenate([np.maximum(jlo, rlo), [0.0, 0.0]])
+    ubg = np.concatenate([np.minimum(jhi, rhi), [0.0, np.inf]])
+    ocp = problem.build()
+    assert ocp.x0_bounds is not None
+    lbx, ubx = ocp.x0_bounds[0][:NQ], ocp.x0_bounds[1][:NQ]
+    guess = problem.guess(-1.0).x[0, :NQ]
+    ends = []
+    for sign in (1.0, -1.0):
+        solver = ca.nlpsol(
+            "reach",
+            "ipopt",
+            {"x": q, "f": sign * x_nd, "g": g},
+            {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False},
+        )
+        out = call_interruptibly(
+            solver, x0=np.clip(guess, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg
+        )
+        if not solver.stats()["success"]:
+            return (-math.inf, math.inf)  # cannot tell: let the swing problem decide
+        ends.append(float(sign * out["f"]))
+    return ends[0], ends[1]
+
+
+def gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
+    """Why no swing can keep the stance toe's vertical reaction compressive (Eq. 3.3-3.4
+    term 3 as a hard constraint): the BOS falls faster than g within ``horizon_s``; None
+    when it does not. One message for regions, sweeps and the evolutionary solver."""
+    reason = perturbation.gravity_violation(horizon_s)
+    if reason is None:
+        return None
+    return (
+        f"{reason}; the thesis's soft penalty relaxes it (a formulation's "
+        "toe_reaction=ReactionConstraint.SOFT, a sweep condition's soft variant)"
+    )
+
+
+def problem_gravity_reason(problem: FSRProblem) -> str | None:
+    """:func:`gravity_reason` of a problem with the hard reaction constraint (None with
+    the soft penalty), over its longest swing."""
+    if problem.formulation.toe_reaction is not ReactionConstraint.HARD:
+        return None
+    return gravity_reason(problem.perturbation, problem.formulation.duration_bounds_s[1])
+
+
+def _solve_point(
+    nlp: HermiteSimpson,
+    problem: FSRProblem,
+    x_nd: float,
+    neighbour: CollocationSolution | None,
+    guesses: bool = True,
+) -> tuple[FSRPoint, CollocationSolution | None]:
+    """One point from its starts in turn: the neighbour's solution (within
+    ``warm_start_max_iter``), then the heuristic guesses; the first that solves stands.
+
+    A neighbour's start that used up its budget is resumed, from where it stopped, with
+    the rest of ``max_iter`` when no other start solves: so the budget only reorders the
+    starts, and a point the neighbour's start would have solved is not lost.
+    """
+    budget = nlp.options.max_iter
+    cap = min(nlp.options.warm_start_max_iter, budget)
+    starts: list[tuple[Any, int]] = []
+    if neighbour is not None:
+        starts.append((neighbour, cap))
+    if guesses or not starts:
+        lo, hi = problem.formulation.duration_bounds_s
+        for frac in (0.5, 0.2, 0.8):
+            starts.append((problem.guess(x_nd, lo + frac * (hi - lo)), budget))
+    total = 0.0
+    cpu = 0.0
+    iters = 0
+    stalled: CollocationSolution | None = None
+    note = ""
+
+    def attempt(start: Any, max_iter: int) -> CollocationSolution:
+        nonlocal total, cpu, iters
+        sol = nlp.solve([x_nd], start, max_iter=max_iter)
+        total += sol.solve_time_s
+        cpu += sol.solve_cpu_s
+        iters += sol.iterations
+        return sol
+
+    solution: CollocationSolution | None = None
+    verdict: CollocationSolution | None = None  # whose status a failed point reports
+    for start, max_iter in starts:
+        sol = attempt(start, max_iter)
+        verdict = sol
+        if sol.success:
+            solution = sol
+            break
+        if max_iter < budget and sol.status == MAX_ITER_STATUS:
+            stalled = sol
+    if solution is None and stalled is not None:
+        sol = attempt(stalled, budget - cap)
+        if sol.success:
+            solution = sol
+            note = f" (the neighbour's start, resumed after {cap} iterations)"
+    if solution is not None:
+        report = nlp.constraint_report(solution)
+        on_bounds = problem.active_toe_off_bounds(solution)
+        if on_bounds:
+            note += f"; on the toe-off bounds: {', '.join(on_bounds)}"
+        return (
+            FSRPoint(
+                x_nd=x_nd,
+                limit=problem.limit,
+                status=PointStatus.SOLVED,
+                message=solution.status + note,
+                v_nd=_initial_v_nd(problem, solution),
+                solve_time_s=total,
+                iterations=iters,
+                duration_s=solution.duration_s,
+                max_defect=report.state_defect,
+                trajectory=solution,
+                cpu_time_s=cpu,
+            ),
+            solution,
+        )
+    assert verdict is not None
+    status = PointStatus.INFEASIBLE if verdict.infeasible else PointStatus.FAILED
+    n_starts = len(starts) + (stalled is not None)
+    return (
+        FSRPoint(
+            x_nd=x_nd,
+            limit=problem.limit,
+            status=status,
+            message=f"IPOPT: {verdict.status} (after {n_starts} starts)",
+            solve_time_s=total,
+            iterations=iters,
+            cpu_time_s=cpu,
+        ),
+        None,
+    )
+
+
+#: Called with each point of a chain as it is finished.
+ProgressCallback = Callable[[FSRPoint], None]
+
+#: Rounds of re-solving suspect points (a refined point can help its neighbour next round).
+REFINE_ROUNDS = 6
+
+
+def _refine_suspects(
+    nlp: HermiteSimpson,
+    problem: FSRProblem,
+    points: list[FSRPoint],
+    solved: dict[float, CollocationSolution],
+) -> None:
+    """Re-solve this limit's suspect points from their solved neighbours, in place.
+
+    A point is replaced only by a solved, more extreme swing; its time and iterations
+    include the extra solves either way, and its message says where the better start came
+    from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
+    improved.
+    """
+    tried: set[tuple[float, int]] = set()
+    for _round in range(REFINE_ROUNDS):
+        mine = sorted(
+            (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
+            key=lambda i: points[i].x_nd,
+        )
+        xs = [points[i].x_nd for i in mine]
+        flags = suspect_points(xs, [float(points[i].v_nd or 0.0) for i in mine], problem.limit)
+        improved = False
+        for k in np.flatnonzero(flags):
+            point = points[mine[k]]
+            best: tuple[float, CollocationSolution, float] | None = None
+            extra_s, extra_cpu, extra_iter = 0.0, 0.0, 0
+            for j in (k - 1, k + 1):
+                if not 0 <= j < len(mine) or xs[j] not in solved:
+                    continue
+                start = solved[xs[j]]
+                if (point.x_nd, id(start)) in tried:
+                    continue
+                tried.add((point.x_nd, id(start)))
+                sol = nlp.solve([point.x_nd], start)
+                extra_s += sol.solve_time_s
+                extra_cpu += sol.solve_cpu_s
+                extra_iter += sol.iterations
+                if not sol.success:
+                    continue
+                v = _initial_v_nd(problem, sol)
+                current = float(point.v_nd or 0.0) if best is None else best[0]
+                if more_extreme(v, current, problem.limit):
+                    best = (v, sol, xs[j])
+            if extra_iter == 0:
+                continue
+            changes: dict[str, Any] = {
+                "solve_time_s": point.solve_time_s + extra_s,
+                "cpu_time_s": point.cpu_time_s + extra_cpu,
+                "iterations": point.iterations + extra_iter,
+            }
+            if best is None:
+                changes["message"] = (
+                    f"{point.message}; re-solved from a neighbour, not more extreme"
+                )
+            else:
+                v, sol, source = best
+                changes |= {
+                    "v_nd": v,
+                    "message": f"{sol.status}; refined: the start from x_nd = {source:g} "
+                    f"was more extreme than {point.v_nd:.4f}",
+                    "duration_s": sol.duration_s,
+                    "max_defect": nlp.constraint_report(sol).state_defect,
+                    "trajectory": sol,
+                }
+                solved[point.x_nd] = sol
+                improved = True
+            points[mine[k]] = replace(point, **changes)
+        if not improved:
+            return
+
+
+def _initial_v_nd(problem: FSRProblem, sol: CollocationSolution) -> float:
+    q0, qd0 = sol.x[0, :NQ], sol.x[0, NQ : 2 * NQ]
+    base0 = np.asarray(ca.evalf(base_expression(problem.perturbation, 0.0)), dtype=float).ravel()
+    out = problem.dynamics.points(q=q0, qd=qd0, base=base0)
+    v = float(np.asarray(out["com_vel_minus_toe_lab"]).ravel()[0])
+    return v / problem.velocity_scale_m_s
+
+
+def solve_boundary_point(
+    problem: FSRProblem,
+    x_nd: float,
+    n_intervals: int = DEFAULT_N_INTERVALS,
+    options: SolverOptions | None = None,
+    start: CollocationSolution | None = None,
+    nlp: HermiteSimpson | None = None,
+) -> FSRPoint:
+    """One boundary point (no reach pre-check): from ``start`` if given, else guesses."""
+    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    point, _ = _solve_point(solver, problem, float(x_nd), start)
+    return point
+
+
+def solve_boundary_point_seeded(
+    problem: FSRProblem,
+    x_nd: float,
+    seed: CollocationSolution,
+    n_intervals: int = DEFAULT_N_INTERVALS,
+    options: SolverOptions | None = None,
+    nlp: HermiteSimpson | None = None,
+) -> tuple[FSRPoint, str]:
+    """One boundary point solved twice, keeping the more extreme swing: from ``seed`` (the
+    solution of a related problem, e.g. the unperturbed one at the same x_nd and limit)
+    and from the heuristic guesses, as a point without a neighbour is.
+
+    The problem is not convex and the two starts can end up to 0.14 v_nd apart either way
+    (docs/sweeps.md, "Anchors"), so neither replaces the other. Returns the point (time
+    and iterations of both solves) and which start it came from: ``"seed"`` or
+    ``"guesses"``. Where neither solves, the guesses' status and message stand.
+    """
+    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    x = float(x_nd)
+    seeded, _ = _solve_point(solver, problem, x, seed, guesses=False)
+    guessed, _ = _solve_point(solver, problem, x, None)
+    chosen, origin = guessed, "guesses"
+    if seeded.status is PointStatus.SOLVED and seeded.v_nd is not None:
+        if (
+            guessed.status is not PointStatus.SOLVED
+            or guessed.v_nd is None
+            or more_extreme(seeded.v_nd, guessed.v_nd, problem.limit)
+        ):
+            chosen, origin = seeded, "seed"
+    point = replace(
+        chosen,
+        solve_time_s=seeded.solve_time_s + guessed.solve_time_s,
+        cpu_time_s=seeded.cpu_time_s + guessed.cpu_time_s,
+        iterations=seeded.iterations + guessed.iterations,
+    )
+    return point, origin
+
+
+#: What a perturbed region's first point says about its two starts (``points.csv`` too).
+ANCHOR_NOTES = {
+    "seed": "; first point: from the unperturbed solution (more extreme than from the guesses)",
+    "guesses": "; first point: from the guesses (the unperturbed solution's start was not "
+    "more extreme)",
+}
+
+
+def _unperturbed_anchor(
+    body: BodyParameters,
+    limit: Limit,
+    form: FSRFormulation,
+    x_nd: float,
+    n_intervals: int,
+    options: SolverOptions,
+) -> CollocationSolution | None:
+    """The unperturbed, strict-contact solution at ``x_nd``: the seed of a perturbed
+    problem's first point (None where it does not solve)."""
+    strict = form.with_(toe_reaction=ReactionConstraint.HARD)
+    dyn, act = body_model(body, NO_PERTURBATION, strict)
+    problem = FSRProblem(body, NO_PERTURBATION, limit, dyn, act, strict)
+    point = solve_boundary_point(problem, x_nd, n_intervals, options)
+    return point.trajectory if point.status is PointStatus.SOLVED else None
+
+
+@dataclass(frozen=True, slots=True)
+class LimitChain:
+    """Everything one limit's chain of points depends on, besides the limit itself
+    (picklable, so that a worker process can solve it)."""
+
+    body: BodyParameters
+    perturbation: Perturbation
+    form: FSRFormulation
+    xs: tuple[float, ...]
+    n_intervals: int
+    options: SolverOptions
+    seeding: bool
+    refine: bool
+
+    def solve(
+        self,
+        limit: Limit,
+        model: tuple[SwingDynamics, JointActuators] | None = None,
+        progress: ProgressCallback | None = None,
+    ) -> list[FSRPoint]:
+        """One limit's points in sweep order: the chain, its seeded anchor, refinement."""
+        body, perturbation, form, xs = self.body, self.perturbation, self.form, list(self.xs)
+        n_intervals, options, seeding = self.n_intervals, self.options, self.seeding
+        dyn, act = model if model is not None else body_model(body, perturbation, form)
+        points: list[FSRPoint] = []
+        problem = FSRProblem(body, perturbation, limit, dyn, act, form)
+        reason = problem_gravity_reason(problem)
+        reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
+        nlp = HermiteSimpson(problem.build(), n_intervals, options)
+        solved: dict[float, CollocationSolution] = {}
+        order = sweep_order(xs)
+        seed: CollocationSolution | None = None
+        if seeding and reason is None and reach[0] <= xs[order[0]] <= reach[1]:
+            seed = _unperturbed_anchor(body, limit, form, xs[order[0]], n_intervals, options)
+        for i in order:
+            x_nd = xs[i]
+            t0 = time.perf_counter()
+            if reason is not None:
+                point = FSRPoint(x_nd, limit, PointStatus.INFEASIBLE, reason)
+            elif not (reach[0] <= x_nd <= reach[1]):
+                point = FSRPoint(
+                    x_nd,
+                    limit,
+                    PointStatus.INFEASIBLE,
+                    f"x_nd = {x_nd:g} is outside [{reach[0]:.2f}, {reach[1]:.2f}], the COM "
+                    "positions a toe-off posture within the posture box can reach",
+                    solve_time_s=time.perf_counter() - t0,
+                )
+            else:
+                # warm start from the nearest solved position (the sweep walks outward
+                # on both sides, so the last solution may lie on the other side)
+                near = min(solved, key=lambda v: abs(v - x_nd), default=None)
+                start = solved[near] if near is not None else None
+                if start is None and seed is not None:
+                    point, origin = solve_boundary_point_seeded(problem, x_nd, seed, nlp=nlp)
+                    point = replace(point, message=point.message + ANCHOR_NOTES[origin])
+                    sol = point.trajectory if point.status is PointStatus.SOLVED else None
+                    seed = None
+                else:
+                    point, sol = _solve_point(nlp, problem, x_nd, start)
+                if sol is not None:
+                    solved[x_nd] = sol
+            points.append(point)
+            if progress is not None:
+                progress(point)
+        if self.refine:
+            _refine_suspects(nlp, problem, points, solved)
+        return points
