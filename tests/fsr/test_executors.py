@@ -316,3 +316,31 @@ def test_killed_chain_resumes_with_the_same_answers(tmp_path: Path) -> None:
     assert set(resumed.computed_keys) | done_before == {t.key for t in tasks}
     got = [resumed.records[t.key].result["value"] for t in tasks]
     assert got == pytest.approx(_expected_chain(n), rel=1e-12)  # as if never interrupted
+
+
+def _square_or_die(x: int) -> int:
+    """A worker's call: x squared, but x = 3 kills its worker process as a native crash
+    would (no exception, no cleanup)."""
+    if x == 3:
+        os._exit(7)
+    time.sleep(0.05)
+    return x * x
+
+
+@pytest.mark.parametrize("separate", [False, True])
+def test_a_dead_worker_costs_only_the_call_that_killed_it(separate: bool) -> None:
+    from gaitfsr.fsr.sweep.executors import WorkerPool
+
+    crashed: list[int] = []
+
+    def on_crash(call: tuple[object, ...], exc: BaseException) -> str:
+        crashed.append(int(call[1]))  # type: ignore[call-overload]
+        return f"died: {type(exc).__name__}"
+
+    with WorkerPool(2, separate=separate) as pool:
+        got = {call[1]: value for call, value in pool.run(
+            [(_square_or_die, x) for x in range(6)], on_crash)}  # fmt: skip
+        again = dict(pool.run([(_square_or_die, 4)], on_crash))  # the pool still works
+    assert crashed == [3]
+    assert got == {0: 0, 1: 1, 2: 4, 3: "died: BrokenProcessPool", 4: 16, 5: 25}
+    assert list(again.values()) == [16]

@@ -10,7 +10,9 @@ limits' chains run in two worker processes (:class:`~gaitfsr.fsr.sweep.executors
 
 from __future__ import annotations
 
+import contextlib
 import math
+import queue as queue_module
 import warnings
 from collections.abc import Sequence
 from dataclasses import replace
@@ -20,13 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.ocp.collocation import (
-    SolverOptions,
-)
-from gaitfsr.fsr.ocp.problem import (
-    FSRFormulation,
-    Limit,
-)
+from gaitfsr.fsr.ocp.collocation import SolverOptions
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.fsr.points.grid import sweep_order
@@ -39,7 +36,7 @@ from gaitfsr.fsr.points.policy import (
 from gaitfsr.fsr.points.result import FSRPoint, FSRResult
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
-from gaitfsr.interrupts import ignore_sigint, terminate_workers
+from gaitfsr.fsr.sweep.executors import Call, WorkerPool, process_context
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
@@ -139,31 +136,15 @@ def _limits_in_processes(
 ) -> list[FSRPoint]:
     """Each limit's chain in its own worker process; points in the order of ``lims``.
 
-    One single-worker pool per limit, so that a worker that dies (a native crash, the
-    out-of-memory killer) costs only its own unfinished points: those it had reported
-    stand (without their trajectories), the rest come back ``failed`` with the reason,
-    and the other limit's points are kept. The workers ignore Ctrl-C; on an interrupt here
-    they are terminated (:mod:`gaitfsr.interrupts`) and nothing is returned."""
-    import concurrent.futures as cf
-    import contextlib
-    import queue as queue_module
-    from concurrent.futures.process import BrokenProcessPool
-
-    from gaitfsr.fsr.sweep.executors import process_context
-
-    context = process_context()
+    A :class:`~gaitfsr.fsr.sweep.executors.WorkerPool` of separate single-worker pools,
+    so that a worker that dies (a native crash, the out-of-memory killer) costs only its
+    own unfinished points: those it had reported stand (without their trajectories), the
+    rest come back ``failed`` with the reason, and the other limit's points are kept. The
+    workers ignore Ctrl-C; on an interrupt here they are terminated and nothing is
+    returned."""
     reported: dict[Limit, list[FSRPoint]] = {limit: [] for limit in lims}
     with contextlib.ExitStack() as stack:
-        done_points = stack.enter_context(context.Manager()).Queue()
-        pools = [
-            stack.enter_context(cf.ProcessPoolExecutor(1, context, initializer=ignore_sigint))
-            for _ in lims
-        ]
-        futures = [
-            pool.submit(_solve_limit_in_worker, job, limit, done_points)
-            for pool, limit in zip(pools, lims, strict=True)
-        ]
-        pending = set(futures)
+        done_points = stack.enter_context(process_context().Manager()).Queue()
 
         def drain() -> None:
             while True:
@@ -175,21 +156,19 @@ def _limits_in_processes(
                 if progress is not None:
                     progress(point)
 
-        try:
-            while pending:  # the last pass drains what a finished worker put before returning
-                _, pending = cf.wait(pending, timeout=0.2)
-                drain()
-        except KeyboardInterrupt:
-            for pool in pools:  # else leaving the pools would wait for both chains
-                terminate_workers(pool)
-            raise
-        out: list[FSRPoint] = []
-        for limit, future in zip(lims, futures, strict=True):
-            try:
-                out += future.result()
-            except BrokenProcessPool as exc:
-                out += _points_of_a_dead_worker(job, limit, reported[limit], exc)
-        return out
+        def dead(call: Call, exc: BaseException) -> list[FSRPoint]:
+            drain()  # what the worker reported before it died
+            limit = call[2]
+            return _points_of_a_dead_worker(job, limit, reported[limit], exc)
+
+        pool = stack.enter_context(WorkerPool(len(lims), separate=True))
+        calls = [(_solve_limit_in_worker, job, limit, done_points) for limit in lims]
+        by_limit: dict[Limit, list[FSRPoint]] = {}
+        with contextlib.closing(pool.run(calls, on_crash=dead, poll=drain)) as stream:
+            for call, points in stream:
+                by_limit[call[2]] = points
+        drain()  # what a finished worker put before returning
+        return [p for limit in lims for p in by_limit[limit]]
 
 
 def _points_of_a_dead_worker(

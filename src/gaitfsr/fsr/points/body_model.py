@@ -12,10 +12,7 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.fsr.ocp.problem import (
-    FSRFormulation,
-    StanceHeel,
-)
+from gaitfsr.fsr.ocp.problem import FSRFormulation, StanceHeel
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.perturbation import Perturbation

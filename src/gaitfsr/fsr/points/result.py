@@ -16,12 +16,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.fsr.ocp.collocation import (
-    CollocationSolution,
-)
-from gaitfsr.fsr.ocp.problem import (
-    Limit,
-)
+from gaitfsr.fsr.ocp.collocation import CollocationSolution
+from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain

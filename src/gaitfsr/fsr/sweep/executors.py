@@ -32,6 +32,7 @@ import time
 import traceback
 from collections import defaultdict, deque
 from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from types import TracebackType
@@ -186,91 +187,196 @@ def process_context() -> Any:
     return multiprocessing.get_context(method)
 
 
-class ProcessPoolTaskExecutor(_ContextMixin):
-    """A local pool of worker processes (``forkserver`` start: safe with CasADi and threads).
+#: Called with a call whose worker process died and the pool's exception; returns the
+#: value that stands for the call's result.
+OnCrash = Callable[[Call, BaseException], Any]
 
-    If a worker dies (a crash inside a native solver), the pool is rebuilt and the tasks
-    that had not finished are submitted again, at most ``max_pool_restarts`` times; after
-    that the remaining tasks are recorded as failed with that reason. The workers ignore
-    Ctrl-C; on an interrupt in this process they are terminated (:mod:`gaitfsr.interrupts`).
+
+class WorkerPool(_ContextMixin):
+    """Local worker processes that survive a worker's death: the one crash handler of
+    gaitfsr's process pools (sweeps, a region's two limits, a cohort's trials).
+
+    :meth:`run` yields ``(call, value)`` as calls complete; a call is ``(fn, *args)``, run
+    as ``fn(*args)`` in a worker (``forkserver`` start: a fork of a process that has loaded
+    CasADi and started threads is not safe). Up to ``workers`` calls run at once.
+
+    * Shared (the default): the calls share one pool, kept between runs (a worker keeps
+      what it cached, e.g. built NLPs). When a worker dies (a native crash, the
+      out-of-memory killer), the pool breaks and takes every call in flight with it: a
+      call that was alone in flight is the one that crashed; otherwise each is run again
+      alone in a single-worker pool, so that only a call that really crashes gets
+      ``on_crash(call, exc)`` as its value. The queue goes on in a fresh pool.
+    * ``separate=True``: each call in its own single-worker pool, so a death costs only
+      its own call and nothing is run twice (long calls, e.g. a limit's whole chain).
+
+    The workers ignore Ctrl-C; on an interrupt here they are terminated
+    (:mod:`gaitfsr.interrupts`) and the interrupt goes on to the caller.
+    """
+
+    def __init__(self, workers: int, separate: bool = False) -> None:
+        if workers < 1:
+            raise InputError(f"workers must be >= 1, got {workers!r}")
+        self.workers = int(workers)
+        self.separate = separate
+        self._context = process_context()
+        self._shared: cf.ProcessPoolExecutor | None = None
+
+    def _new_pool(self, n: int) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(
+            max_workers=n, mp_context=self._context, initializer=ignore_sigint
+        )
+
+    def _pool_for_next(self) -> cf.ProcessPoolExecutor:
+        if self.separate:
+            return self._new_pool(1)
+        if self._shared is None:
+            self._shared = self._new_pool(self.workers)
+        return self._shared
+
+    def run(
+        self,
+        calls: Sequence[Call],
+        on_crash: OnCrash,
+        follow_up: Callable[[Call, Any], Sequence[Call]] | None = None,
+        poll: Callable[[], None] | None = None,
+    ) -> Generator[tuple[Call, Any], None, None]:
+        """Yield ``(call, fn(*args))`` in completion order (see the class).
+
+        ``follow_up(call, value)`` names calls that may start now; they run first (depth
+        first: the worker that finished a call is the free one). ``poll`` is called at
+        least every 0.2 s while calls run (e.g. to drain a progress queue).
+        """
+        queue: deque[Call] = deque(calls)
+        running: dict[cf.Future[Any], tuple[Call, cf.ProcessPoolExecutor]] = {}
+
+        def finished(call: Call, value: Any) -> None:
+            if follow_up is not None:
+                queue.extendleft(reversed(follow_up(call, value)))
+
+        try:
+            while queue or running:
+                while queue and len(running) < self.workers:
+                    pool = self._pool_for_next()
+                    try:
+                        future = pool.submit(*queue[0])
+                    except BrokenProcessPool:
+                        break  # a worker died since the last wait: sorted out below
+                    running[future] = (queue.popleft(), pool)  # leaves the queue once submitted
+                if not running:  # the shared pool broke with nothing in flight: a new one
+                    self._drop_shared()
+                    continue
+                done, _ = cf.wait(
+                    running, timeout=None if poll is None else 0.2, return_when=FIRST_COMPLETED
+                )
+                if poll is not None:
+                    poll()
+                lost: list[tuple[Call, BaseException]] = []
+                for future in done:
+                    call, pool = running.pop(future)
+                    if self.separate:
+                        pool.shutdown(wait=False)
+                    try:
+                        value = future.result()
+                    except BrokenProcessPool as exc:
+                        lost.append((call, exc))
+                        continue
+                    yield call, value
+                    finished(call, value)
+                if not lost:
+                    continue
+                if self.separate:  # each call had its own worker: the lost one crashed
+                    for call, err in lost:
+                        value = on_crash(call, err)
+                        yield call, value
+                        finished(call, value)
+                    continue
+                # the shared pool is gone, and with it every call still in flight
+                lost += [(call, lost[0][1]) for call, _ in running.values()]
+                running.clear()
+                self._drop_shared()
+                for call, err in lost:
+                    value = on_crash(call, err) if len(lost) == 1 else self._alone(call, on_crash)
+                    yield call, value
+                    finished(call, value)
+        except KeyboardInterrupt:
+            # Ctrl-C here, or thrown in by the caller: stop the workers mid-call, rather
+            # than wait for calls nobody collects
+            for pool in {id(p): p for _, p in running.values()}.values():
+                terminate_workers(pool)
+            if self._shared is not None:
+                terminate_workers(self._shared)
+            self._shared = None
+            raise
+        except BaseException:
+            for pool in {id(p): p for _, p in running.values()}.values():
+                pool.shutdown(wait=False, cancel_futures=True)
+            self._drop_shared()
+            raise
+
+    def _alone(self, call: Call, on_crash: OnCrash) -> Any:
+        """``call`` in a single-worker pool of its own: its value, or ``on_crash``'s."""
+        single = self._new_pool(1)
+        try:
+            return single.submit(*call).result()
+        except BrokenProcessPool as exc:
+            return on_crash(call, exc)
+        except KeyboardInterrupt:
+            terminate_workers(single)
+            raise
+        finally:
+            single.shutdown(wait=False, cancel_futures=True)
+
+    def _drop_shared(self) -> None:
+        if self._shared is not None:
+            self._shared.shutdown(wait=False, cancel_futures=True)
+        self._shared = None
+
+    def close(self) -> None:
+        if self._shared is not None:
+            self._shared.shutdown(wait=True, cancel_futures=True)
+        self._shared = None
+
+
+class ProcessPoolTaskExecutor(_ContextMixin):
+    """Tasks on a local :class:`WorkerPool` (shared: a worker keeps the problems it built).
+
+    A worker that dies (a crash inside a native solver) costs only the task that crashed:
+    it is recorded as failed with that reason, and the other tasks it took with it run
+    again. The workers ignore Ctrl-C; on an interrupt in this process they are terminated
+    (:mod:`gaitfsr.interrupts`).
     """
 
     shares_filesystem = True
 
-    def __init__(self, workers: int | None = None, max_pool_restarts: int = 2) -> None:
+    def __init__(self, workers: int | None = None) -> None:
         n = default_workers() if workers is None else int(workers)
         if n < 1:
             raise InputError(f"--workers must be >= 1, got {workers!r}")
         self.workers = n
-        self.max_pool_restarts = max_pool_restarts
-        self._context = process_context()
-        self._pool: cf.ProcessPoolExecutor | None = None
-
-    def _new_pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=self._context, initializer=ignore_sigint
-        )
+        self._pool = WorkerPool(n)
 
     def run_unordered(
         self, calls: Sequence[Call], follow_up: FollowUp | None = None
     ) -> Generator[tuple[Call, TaskValue], None, None]:
-        queue: deque[Call] = deque(calls)
-        running: dict[cf.Future[TaskValue], Call] = {}
-        restarts = 0
-        while queue or running:
-            try:
-                if self._pool is None:
-                    self._pool = self._new_pool()
-                # one call per worker in flight, follow-ups first (depth-first): the
-                # worker that finished a point is the free one, so it usually gets the
-                # next point of the same chain, whose built problem it has cached
-                while queue and len(running) < self.workers:
-                    # a call leaves the queue only once it is submitted
-                    running[self._pool.submit(execute_task, *queue[0])] = queue[0]
-                    queue.popleft()
-                done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
-                for future in done:
-                    value = future.result()
-                    call = running.pop(future)
-                    yield call, value
-                    if follow_up is not None:
-                        queue.extendleft(reversed(follow_up(call, value)))
-            except BrokenProcessPool:
-                # every unfinished call goes back to the queue, for a fresh pool
-                queue.extendleft(reversed(list(running.values())))
-                running.clear()
-                if self._pool is not None:
-                    self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
-                restarts += 1
-                if restarts > self.max_pool_restarts:
-                    while queue:
-                        call = queue.popleft()
-                        died = _died_record(call)
-                        yield call, died
-                        if follow_up is not None:
-                            queue.extend(follow_up(call, died))
-                    return
-            except KeyboardInterrupt:
-                # Ctrl-C, here or thrown in by run_tasks: stop the workers mid-point (they
-                # store nothing unfinished), rather than wait for points nobody collects
-                if self._pool is not None:
-                    terminate_workers(self._pool)
-                self._pool = None
-                raise
-            except BaseException:
-                if self._pool is not None:
-                    self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
-                raise
+        # a pool call is (execute_task, *call): the task's call without the function name
+        def pool_follow_up(pool_call: Call, value: Any) -> Sequence[Call]:
+            if follow_up is None:
+                return []
+            return [(execute_task, *c) for c in follow_up(pool_call[1:], value)]
+
+        stream = self._pool.run(
+            [(execute_task, *c) for c in calls],
+            on_crash=lambda pool_call, _exc: _died_record(pool_call[1:]),
+            follow_up=pool_follow_up,
+        )
+        for pool_call, value in stream:
+            yield pool_call[1:], value
 
     def describe(self) -> str:
         return f"local process pool, {self.workers} worker(s)"
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        self._pool.close()
 
 
 def _died_record(call: Call) -> TaskValue:
