@@ -579,14 +579,10 @@ def _cache_dir() -> Path:
 
 def _perturbation_of(condition: PerturbationCondition) -> Perturbation:
     """The sinusoidal BOS motion of a detected condition (zero phase, as in Table 1)."""
-    from gaitfsr.model.perturbation import NO_PERTURBATION, Axis, Sinusoid, sum_of_sinusoids
+    from gaitfsr.model.perturbation import perturbation_of
 
-    parts = []
-    if condition.amplitude_m > 0 and condition.frequency_hz > 0:
-        parts.append(Sinusoid(Axis.VERTICAL, condition.amplitude_m, condition.frequency_hz))
-    if condition.amplitude_rad > 0 and condition.frequency_hz > 0:
-        parts.append(Sinusoid(Axis.PITCH, condition.amplitude_rad, condition.frequency_hz))
-    return sum_of_sinusoids(parts) if parts else NO_PERTURBATION
+    c = condition
+    return perturbation_of(c.kind, c.frequency_hz, c.amplitude_m, c.amplitude_rad)
 
 
 def subject_fsr_key(

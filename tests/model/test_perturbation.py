@@ -99,3 +99,18 @@ def test_sinusoids_beyond_the_accepted_ranges_are_input_errors() -> None:
         Sinusoid(Axis.PITCH, math.radians(1e9), 1.0)
     with pytest.raises(InputError, match=r"frequency_hz must be at most 20 Hz"):
         Sinusoid(Axis.VERTICAL, 0.05, 1e9)
+
+
+def test_a_condition_named_by_kind_f_and_a_is_the_sinusoids_of_its_axes() -> None:
+    from gaitfsr.model.perturbation import NO_PERTURBATION, perturbation_of
+
+    assert perturbation_of(PerturbationKind.VERTICAL, 3.0, 0.05, 0.2) == vertical(0.05, 3.0)
+    assert perturbation_of(PerturbationKind.ROTATION, 1.0, 0.05, 0.2, 0.3) == rotation(
+        0.2, 1.0, 0.3
+    )
+    both = perturbation_of(PerturbationKind.COMBINED, 1.0, 0.05, 0.2)
+    assert both == sum_of_sinusoids(
+        [Sinusoid(Axis.VERTICAL, 0.05, 1.0), Sinusoid(Axis.PITCH, 0.2, 1.0)]
+    )
+    assert perturbation_of(PerturbationKind.NONE, 1.0, 0.05) == NO_PERTURBATION
+    assert both.kind is PerturbationKind.COMBINED

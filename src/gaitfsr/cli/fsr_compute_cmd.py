@@ -22,9 +22,9 @@ from gaitfsr.model.anthropometry import (
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
     TRACK_COLUMNS,
-    Axis,
     Perturbation,
-    Sinusoid,
+    PerturbationKind,
+    perturbation_of,
     read_perturbation_file,
     require_amplitude_deg,
     require_amplitude_m,
@@ -162,15 +162,13 @@ def perturbation_from_args(args: argparse.Namespace) -> Perturbation:
     phase = math.radians(float(args.phase_deg))
     # the model's ranges (model/perturbation.py), checked here so the message names the flag
     freq = require_frequency_hz(_need(args.frequency_hz, "--frequency-hz", kind), "--frequency-hz")
-    parts = []
+    amp_m, amp = 0.0, 0.0
     if kind in ("vertical", "combined"):
         amp_m = require_amplitude_m(_need(args.amplitude_m, "--amplitude-m", kind), "--amplitude-m")
-        parts.append(Sinusoid(Axis.VERTICAL, amp_m, freq, phase))
     if kind in ("rotation", "combined"):
         amp_deg = _need(args.amplitude_deg, "--amplitude-deg", kind)
         amp = math.radians(require_amplitude_deg(amp_deg, "--amplitude-deg"))
-        parts.append(Sinusoid(Axis.PITCH, amp, freq, phase))
-    return Perturbation(tuple(parts))
+    return perturbation_of(PerturbationKind.parse(kind), freq, amp_m, amp, phase)
 
 
 def perturbation_from_file(path: Path) -> Perturbation:

@@ -347,6 +347,29 @@ def rotation(
     )
 
 
+def perturbation_of(
+    kind: PerturbationKind,
+    frequency_hz: float = 0.0,
+    amplitude_m: float = 0.0,
+    amplitude_rad: float = 0.0,
+    phase_rad: float = 0.0,
+    track: RecordedTrack | None = None,
+) -> Perturbation:
+    """The BOS motion of a condition named by (kind, f, A), as the thesis names its
+    conditions (§3.3.1; A the half-amplitude, the thesis's "±"): ``vertical`` moves the
+    platform up and down by ``amplitude_m``, ``rotation`` pitches it by ``amplitude_rad``
+    about the stance toe, ``combined`` does both at the one frequency, ``recorded`` replays
+    ``track``, ``none`` keeps it still. The one builder of sweep conditions, a trial's
+    detected condition and the command line's flags.
+    """
+    sinusoids: list[Sinusoid] = []
+    if kind in (PerturbationKind.VERTICAL, PerturbationKind.COMBINED):
+        sinusoids.append(Sinusoid(Axis.VERTICAL, amplitude_m, frequency_hz, phase_rad))
+    if kind in (PerturbationKind.ROTATION, PerturbationKind.COMBINED):
+        sinusoids.append(Sinusoid(Axis.PITCH, amplitude_rad, frequency_hz, phase_rad))
+    return Perturbation(tuple(sinusoids), track=track)
+
+
 def sum_of_sinusoids(
     components: Sequence[Sinusoid], pivot_xy_m: tuple[float, float] = (0.0, 0.0)
 ) -> Perturbation:

@@ -42,6 +42,7 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     RecordedTrack,
     Sinusoid,
+    perturbation_of,
     read_track_csv,
 )
 from gaitfsr.units import G
@@ -163,16 +164,14 @@ class Condition:
 
     def perturbation(self) -> Perturbation:
         """The BOS motion of this condition (``model/perturbation.py``)."""
-        sinusoids: list[Sinusoid] = []
-        if self.kind in (PerturbationKind.VERTICAL, PerturbationKind.COMBINED):
-            sinusoids.append(
-                Sinusoid(Axis.VERTICAL, self.amplitude_m, self.frequency_hz, self.phase_rad)
-            )
-        if self.kind in (PerturbationKind.ROTATION, PerturbationKind.COMBINED):
-            sinusoids.append(
-                Sinusoid(Axis.PITCH, self.amplitude_rad, self.frequency_hz, self.phase_rad)
-            )
-        return Perturbation(tuple(sinusoids), track=self.track)
+        return perturbation_of(
+            self.kind,
+            self.frequency_hz,
+            self.amplitude_m,
+            self.amplitude_rad,
+            self.phase_rad,
+            track=self.track,
+        )
 
     @property
     def peak_downward_acceleration_g(self) -> float:
