@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence, Set
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -207,6 +207,57 @@ def _solve_point(
     )
 
 
+@dataclass(frozen=True, slots=True)
+class PointChecks:
+    """What a limit's problem rules out before any point is solved: every point, when the
+    BOS falls faster than g under the hard reaction constraint (``gravity``), and each
+    position outside ``reach``, the x_nd a toe-off posture within its boxes reaches."""
+
+    gravity: str | None
+    reach: tuple[float, float]
+
+    def infeasible_reason(self, x_nd: float) -> str | None:
+        """Why the point at ``x_nd`` is ``infeasible`` without a solve, or None."""
+        if self.gravity is not None:
+            return self.gravity
+        lo, hi = self.reach
+        if not lo <= x_nd <= hi:
+            return (
+                f"x_nd = {x_nd:g} is outside [{lo:.2f}, {hi:.2f}], the COM positions a "
+                "toe-off posture within the posture box can reach"
+            )
+        return None
+
+
+def point_checks(problem: FSRProblem) -> PointChecks:
+    """The :class:`PointChecks` of a problem (the reach is not computed under a gravity
+    violation: no point will be solved)."""
+    gravity = problem_gravity_reason(problem)
+    reach = (-math.inf, math.inf) if gravity else reachable_range_nd(problem)
+    return PointChecks(gravity, reach)
+
+
+def refinement_pairs(
+    xs: Sequence[float], vs: Sequence[float], limit: Limit, with_start: Set[int] | None = None
+) -> list[tuple[int, int]]:
+    """One round of refinement over a limit's solved points (sorted by x_nd): the pairs
+    (suspect k, neighbour j = k -/+ 1) whose neighbour's solution is to start the
+    suspect again (:func:`~gaitfsr.fsr.points.audit.suspect_points`); ``with_start``:
+    the indices whose solution can start another point (None: all).
+
+    The one rule of regions and sweeps: a suspect is re-solved from each neighbour, a
+    solved and more extreme swing replaces it, and rounds (at most :data:`REFINE_ROUNDS`)
+    stop when nothing improved.
+    """
+    flags = suspect_points(list(xs), list(vs), limit)
+    return [
+        (int(k), j)
+        for k in np.flatnonzero(flags)
+        for j in (int(k) - 1, int(k) + 1)
+        if 0 <= j < len(xs) and (with_start is None or j in with_start)
+    ]
+
+
 #: Called with each point of a chain as it is finished.
 ProgressCallback = Callable[[FSRPoint], None]
 
@@ -234,15 +285,17 @@ def _refine_suspects(
             key=lambda i: points[i].x_nd,
         )
         xs = [points[i].x_nd for i in mine]
-        flags = suspect_points(xs, [float(points[i].v_nd or 0.0) for i in mine], problem.limit)
+        vs = [float(points[i].v_nd or 0.0) for i in mine]
+
+        # a neighbour's solution is read when its turn comes: it may be refined this round
+        has = {j for j, x in enumerate(xs) if x in solved}
+        pairs = refinement_pairs(xs, vs, problem.limit, has)
         improved = False
-        for k in np.flatnonzero(flags):
+        for k in dict.fromkeys(k for k, _ in pairs):
             point = points[mine[k]]
             best: tuple[float, CollocationSolution, float] | None = None
             extra_s, extra_cpu, extra_iter = 0.0, 0.0, 0
-            for j in (k - 1, k + 1):
-                if not 0 <= j < len(mine) or xs[j] not in solved:
-                    continue
+            for j in (j for kk, j in pairs if kk == k):
                 start = solved[xs[j]]
                 if (point.x_nd, id(start)) in tried:
                     continue
@@ -396,28 +449,20 @@ class LimitChain:
         dyn, act = model if model is not None else body_model(body, perturbation, form)
         points: list[FSRPoint] = []
         problem = FSRProblem(body, perturbation, limit, dyn, act, form)
-        reason = problem_gravity_reason(problem)
-        reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
+        checks = point_checks(problem)
         nlp = HermiteSimpson(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
         order = sweep_order(xs)
         seed: CollocationSolution | None = None
-        if seeding and reason is None and reach[0] <= xs[order[0]] <= reach[1]:
+        if seeding and checks.infeasible_reason(xs[order[0]]) is None:
             seed = _unperturbed_anchor(body, limit, form, xs[order[0]], n_intervals, options)
         for i in order:
             x_nd = xs[i]
             t0 = time.perf_counter()
-            if reason is not None:
-                point = FSRPoint(x_nd, limit, PointStatus.INFEASIBLE, reason)
-            elif not (reach[0] <= x_nd <= reach[1]):
-                point = FSRPoint(
-                    x_nd,
-                    limit,
-                    PointStatus.INFEASIBLE,
-                    f"x_nd = {x_nd:g} is outside [{reach[0]:.2f}, {reach[1]:.2f}], the COM "
-                    "positions a toe-off posture within the posture box can reach",
-                    solve_time_s=time.perf_counter() - t0,
-                )
+            why = checks.infeasible_reason(x_nd)
+            if why is not None:
+                spent = 0.0 if checks.gravity else time.perf_counter() - t0
+                point = FSRPoint(x_nd, limit, PointStatus.INFEASIBLE, why, solve_time_s=spent)
             else:
                 # warm start from the nearest solved position (the sweep walks outward
                 # on both sides, so the last solution may lie on the other side)

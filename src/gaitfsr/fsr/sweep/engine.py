@@ -21,13 +21,16 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from gaitfsr.errors import InputError, Interrupted
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
-from gaitfsr.fsr.points.audit import more_extreme, suspect_points
+from gaitfsr.fsr.points.audit import more_extreme
 from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
-from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND, REFINE_ROUNDS
+from gaitfsr.fsr.points.policy import (
+    ANCHOR_NOTES,
+    DEFAULT_POSITIONS_ND,
+    REFINE_ROUNDS,
+    refinement_pairs,
+)
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
 from gaitfsr.fsr.sweep.cache import (
@@ -455,7 +458,7 @@ def problem_key(spec: Mapping[str, Any]) -> str:
 
 #: Per worker process: built problems and NLPs by everything but x_nd (a sweep sends many
 #: points of one condition to each worker; building the NLP is the costly part).
-_COLLOCATION_CACHE: dict[str, tuple[Any, Any, tuple[float, float], str | None]] = {}
+_COLLOCATION_CACHE: dict[str, tuple[Any, Any, Any]] = {}
 _COLLOCATION_CACHE_SIZE = 8  # ~150 MB each; chains run depth-first, so few are live
 
 
@@ -478,8 +481,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
     from gaitfsr.fsr.points.body_model import body_model
     from gaitfsr.fsr.points.policy import (
-        problem_gravity_reason,
-        reachable_range_nd,
+        point_checks,
         solve_boundary_point,
         solve_boundary_point_seeded,
     )
@@ -510,23 +512,16 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         problem = FSRProblem(
             body, perturbation, ProblemLimit.parse(str(spec["limit"])), dyn, act, form
         )
-        reason = problem_gravity_reason(problem)
-        reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
-        nlp = None if reason else HermiteSimpson(problem.build(), n_intervals, ipopt)
-        entry = (problem, nlp, reach, reason)
+        checks = point_checks(problem)
+        nlp = None if checks.gravity else HermiteSimpson(problem.build(), n_intervals, ipopt)
+        entry = (problem, nlp, checks)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
     _COLLOCATION_CACHE[key] = entry
-    problem, nlp, reach, reason = entry
-    if reason is not None:
-        return Outcome(PointStatus.INFEASIBLE, {}, reason)
-    if not reach[0] <= x_nd <= reach[1]:
-        return Outcome(
-            PointStatus.INFEASIBLE,
-            {},
-            f"x_nd = {x_nd:g} is outside [{reach[0]:.2f}, {reach[1]:.2f}], the COM positions "
-            "a toe-off posture within the posture box can reach",
-        )
+    problem, nlp, checks = entry
+    why = checks.infeasible_reason(x_nd)
+    if why is not None:
+        return Outcome(PointStatus.INFEASIBLE, {}, why)
     start = solution_from_warm_arrays(warm) if warm is not None else None
     origin: str | None = None
     if start is not None and spec.get(STARTS) == SEED_AND_GUESSES:
@@ -633,17 +628,14 @@ def _refine_rows(
             idx.sort(key=lambda i: rows[i].x_nd)
             ok = [i for i in idx if rows[i].status is PointStatus.SOLVED]
             # too few points to judge come back unflagged (audit.suspect_points)
-            flags = suspect_points([rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok], limit)
-            for k in np.flatnonzero(flags):
-                for j in (k - 1, k + 1):
-                    if not 0 <= j < len(ok):
-                        continue
-                    row, neighbour = rows[ok[k]], rows[ok[j]]
-                    spec = point_spec(by_name[name], limit, row.x_nd, settings, neighbour.key)
-                    task = Task(spec)
-                    if task.key not in tried:
-                        tried.add(task.key)
-                        jobs.append((ok[k], task, neighbour.x_nd))
+            xs, vs = [rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok]
+            for k, j in refinement_pairs(xs, vs, limit):
+                row, neighbour = rows[ok[k]], rows[ok[j]]
+                spec = point_spec(by_name[name], limit, row.x_nd, settings, neighbour.key)
+                task = Task(spec)
+                if task.key not in tried:  # each (point, neighbour record) once
+                    tried.add(task.key)
+                    jobs.append((ok[k], task, neighbour.x_nd))
         if not jobs:
             break
         extra = run_tasks(
