@@ -3,15 +3,16 @@
 One policy for :func:`~gaitfsr.fsr.region.compute_fsr` and for sweeps
 (:mod:`gaitfsr.fsr.sweep.engine`):
 
-* pre-checks: a perturbation whose downward acceleration exceeds g under the hard
-  reaction constraint (:func:`gravity_reason`), a position no toe-off posture reaches
-  (:func:`reachable_range_nd`): ``infeasible`` points with the reason;
+* pre-checks (:class:`PointChecks`): a perturbation whose downward acceleration exceeds
+  g under the hard reaction constraint (:func:`gravity_reason`), a position no toe-off
+  posture reaches (:func:`reachable_range_nd`): ``infeasible`` points with the reason;
 * the starts of one point: a neighbour's solution within ``warm_start_max_iter``, then
   the heuristic guesses, the neighbour's start resumed if nothing else solves
   (:func:`solve_boundary_point`); a chain's first point under a perturbation from both
   the unperturbed solution and the guesses (:func:`solve_boundary_point_seeded`);
 * refinement: suspect points (:mod:`gaitfsr.fsr.points.audit`) re-solved from their
-  neighbours for up to :data:`REFINE_ROUNDS` rounds (:func:`refinement_jobs`).
+  neighbours for up to :data:`REFINE_ROUNDS` rounds (:func:`refinement_pairs`; a region
+  solves each pair in this process, a sweep as a cached task).
 """
 
 from __future__ import annotations
