@@ -24,7 +24,7 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def _thesis(limit: str, x: np.ndarray) -> np.ndarray:
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     poly = table2()[PerturbationKind.VERTICAL].polynomial(limit, 0.0, 0.0)
@@ -36,8 +36,8 @@ GOAL_POSITIONS_ND = (-2.0, -1.5, -1.0)
 
 def _goal_distances(result: object) -> dict[object, float]:
     """Largest distance of each limit from its published band at GOAL_POSITIONS_ND."""
-    from gaitfsr.fsr.problem import Limit
-    from gaitfsr.fsr.tables import published_limits
+    from gaitfsr.fsr.ocp.problem import Limit
+    from gaitfsr.fsr.published.tables import published_limits
 
     yang = {
         round(p.x_nd, 2): p.v_nd
@@ -65,15 +65,15 @@ def _goal_distances(result: object) -> dict[object, float]:
 
 def run() -> list[Result]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from gaitfsr.fsr.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
-    from gaitfsr.fsr.region import (
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, FSRFormulation, FSRProblem, Limit
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import (
         DEFAULT_N_INTERVALS,
         DEFAULT_POSITIONS_ND,
-        PointStatus,
-        body_model,
-        compute_fsr,
         solve_boundary_point,
     )
+    from gaitfsr.fsr.points.status import PointStatus
+    from gaitfsr.fsr.region import compute_fsr
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
     from gaitfsr.report.fsr_figure import fsr_figure

@@ -64,7 +64,7 @@ POSITIONS = (-2.0, -1.5, -1.0)
 
 
 def _formulation() -> Any:
-    from gaitfsr.fsr.problem import THESIS_LITERAL, ReactionConstraint, StanceHeel
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, ReactionConstraint, StanceHeel
 
     return THESIS_LITERAL.with_(
         stance_heel=StanceHeel.BODY_MODEL, toe_reaction=ReactionConstraint.SOFT
@@ -90,7 +90,7 @@ def _cached(cache: Path, payload: dict[str, Any], compute: Any) -> dict[str, Any
 def ga_record(run: GARun, cache: Path) -> dict[str, Any]:
     """One GA run (cached): its final point and its best feasible v_nd per generation."""
     from gaitfsr.fsr import evolutionary as evo
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
 
@@ -128,7 +128,8 @@ def ga_record(run: GARun, cache: Path) -> dict[str, Any]:
 
 def collocation_records(cache: Path) -> dict[str, Any]:
     """Collocation at :data:`POSITIONS`, both limits, on the GA's physics (cached)."""
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, compute_fsr
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.region import compute_fsr
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION
 
@@ -162,7 +163,7 @@ def collocation_records(cache: Path) -> dict[str, Any]:
 
 def thesis_values() -> dict[str, dict[str, dict[float, float]]]:
     """Table 2 at f = A = 0, both fits: {kind: {limit: {x_nd: v_nd}}}."""
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     out: dict[str, dict[str, dict[float, float]]] = {}

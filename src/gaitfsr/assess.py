@@ -37,9 +37,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import ComputationError, InputError, InputWarning
-from gaitfsr.fsr.fit import fit_region_limit
-from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.fsr.problem import Limit
+from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.published.fit import fit_region_limit
+from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.jsonio import atomic_write_text, require_writable, to_json
 from gaitfsr.measures.trial_measures import TrialMeasures
 from gaitfsr.mocap.events import EventMethod
@@ -53,7 +53,7 @@ from gaitfsr.model.toe_off import ToeOffState
 
 if TYPE_CHECKING:
     from gaitfsr.cohort_run import ManifestRow
-    from gaitfsr.fsr.problem import FSRFormulation
+    from gaitfsr.fsr.ocp.problem import FSRFormulation
 
 #: File types ``assess`` reads (lower-case suffixes).
 TRIAL_SUFFIXES: tuple[str, ...] = (".c3d", ".trc")
@@ -130,13 +130,13 @@ class ToeOffChoice(Enum):
 def load_formulation_spec(spec: str | Path | FSRFormulation | None) -> FSRFormulation:
     """A formulation file's choices (``fsr/formulation_file.py``), the formulation given,
     or the default one."""
-    from gaitfsr.fsr.problem import FSRFormulation  # lazy: fsr.problem loads CasADi
+    from gaitfsr.fsr.ocp.problem import FSRFormulation  # lazy: fsr.problem loads CasADi
 
     if spec is None:
         return FSRFormulation()
     if isinstance(spec, FSRFormulation):
         return spec
-    from gaitfsr.fsr.formulation_file import load_formulation
+    from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
     return load_formulation(spec)
 
@@ -547,7 +547,7 @@ def limits_resolver(
     ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
     own toe-off box).
     """
-    from gaitfsr.fsr.tables import TABLE2_SOURCE
+    from gaitfsr.fsr.published.tables import TABLE2_SOURCE
     from gaitfsr.measures.trial_measures import limits_for_condition
 
     if spec.choice is FSRChoice.SUBJECT:
@@ -579,14 +579,10 @@ def _cache_dir() -> Path:
 
 def _perturbation_of(condition: PerturbationCondition) -> Perturbation:
     """The sinusoidal BOS motion of a detected condition (zero phase, as in Table 1)."""
-    from gaitfsr.model.perturbation import NO_PERTURBATION, Axis, Sinusoid, sum_of_sinusoids
+    from gaitfsr.model.perturbation import perturbation_of
 
-    parts = []
-    if condition.amplitude_m > 0 and condition.frequency_hz > 0:
-        parts.append(Sinusoid(Axis.VERTICAL, condition.amplitude_m, condition.frequency_hz))
-    if condition.amplitude_rad > 0 and condition.frequency_hz > 0:
-        parts.append(Sinusoid(Axis.PITCH, condition.amplitude_rad, condition.frequency_hz))
-    return sum_of_sinusoids(parts) if parts else NO_PERTURBATION
+    c = condition
+    return perturbation_of(c.kind, c.frequency_hz, c.amplitude_m, c.amplitude_rad)
 
 
 def subject_fsr_key(
@@ -624,7 +620,7 @@ def subject_limits(
     is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
     toe-off state) is unchanged.
     """
-    from gaitfsr.fsr.limits import PolynomialLimit
+    from gaitfsr.fsr.published.limits import PolynomialLimit
     from gaitfsr.model.anthropometry import winter
 
     body = winter(height_m, mass_kg, strength)

@@ -14,8 +14,9 @@ from pathlib import Path
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointCache, PointStatus, Task
-from gaitfsr.fsr.executors import (
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache, Task
+from gaitfsr.fsr.sweep.executors import (
     DaskTaskExecutor,
     ProcessPoolTaskExecutor,
     SerialExecutor,
@@ -109,8 +110,8 @@ def test_dask_local_cluster_matches_local_path(tmp_path: Path) -> None:
 _SWEEP_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gaitfsr.fsr.cache import PointCache, Task
-    from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
+    from gaitfsr.fsr.sweep.cache import PointCache, Task
+    from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_task, run_tasks
     if __name__ == "__main__":
         root, n = sys.argv[1], int(sys.argv[2])
         tasks = [Task({"x": -2.0 + 0.1 * i, "sleep_s": 0.05}) for i in range(n)]
@@ -165,8 +166,8 @@ def test_dask_sweep_gives_the_local_sweeps_tables(tmp_path: Path) -> None:
     import cloudpickle
     import test_sweep
 
-    from gaitfsr.fsr.conditions import thesis_conditions
-    from gaitfsr.fsr.sweep import SweepSettings, run_sweep, table1_records
+    from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import SweepSettings, run_sweep, table1_records
 
     cloudpickle.register_pickle_by_value(test_sweep)  # Dask workers cannot import tests
     try:
@@ -278,8 +279,8 @@ def test_a_failed_link_hands_on_the_warm_start_before_it(tmp_path: Path) -> None
 _CHAIN_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gaitfsr.fsr.cache import PointCache
-    from gaitfsr.fsr.executors import ProcessPoolTaskExecutor, probe_chain_task, run_tasks
+    from gaitfsr.fsr.sweep.cache import PointCache
+    from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, probe_chain_task, run_tasks
     sys.path.insert(0, sys.argv[3])
     from test_executors import _chain
     if __name__ == "__main__":
@@ -315,3 +316,31 @@ def test_killed_chain_resumes_with_the_same_answers(tmp_path: Path) -> None:
     assert set(resumed.computed_keys) | done_before == {t.key for t in tasks}
     got = [resumed.records[t.key].result["value"] for t in tasks]
     assert got == pytest.approx(_expected_chain(n), rel=1e-12)  # as if never interrupted
+
+
+def _square_or_die(x: int) -> int:
+    """A worker's call: x squared, but x = 3 kills its worker process as a native crash
+    would (no exception, no cleanup)."""
+    if x == 3:
+        os._exit(7)
+    time.sleep(0.05)
+    return x * x
+
+
+@pytest.mark.parametrize("separate", [False, True])
+def test_a_dead_worker_costs_only_the_call_that_killed_it(separate: bool) -> None:
+    from gaitfsr.fsr.sweep.executors import WorkerPool
+
+    crashed: list[int] = []
+
+    def on_crash(call: tuple[object, ...], exc: BaseException) -> str:
+        crashed.append(int(call[1]))  # type: ignore[call-overload]
+        return f"died: {type(exc).__name__}"
+
+    with WorkerPool(2, separate=separate) as pool:
+        got = {call[1]: value for call, value in pool.run(
+            [(_square_or_die, x) for x in range(6)], on_crash)}  # fmt: skip
+        again = dict(pool.run([(_square_or_die, 4)], on_crash))  # the pool still works
+    assert crashed == [3]
+    assert got == {0: 0, 1: 1, 2: 4, 3: "died: BrokenProcessPool", 4: 16, 5: 25}
+    assert list(again.values()) == [16]

@@ -14,16 +14,13 @@ import numpy as np
 import pytest
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.problem import FSRFormulation, FSRProblem, Limit
-from gaitfsr.fsr.region import (
-    SCHEMA_VERSION,
-    FSRResult,
-    PointStatus,
-    body_model,
-    compute_fsr,
-    replay_open_loop,
-    solve_boundary_point,
-)
+from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.policy import solve_boundary_point
+from gaitfsr.fsr.points.replay import replay_open_loop
+from gaitfsr.fsr.points.result import SCHEMA_VERSION, FSRResult
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.region import compute_fsr
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.indices import Segment
 from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation, vertical
@@ -166,7 +163,7 @@ def test_soft_penalty_beyond_gravity_solves_and_its_slack_is_the_tension() -> No
     # elastic mode: at the optimum the slack equals max(0, -F_n / m g), the thesis's penalty
     import casadi as ca
 
-    from gaitfsr.fsr.problem import THESIS_LITERAL, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, ReactionConstraint
 
     shake = vertical(0.10, 3.0)
     form = THESIS_LITERAL.with_(toe_reaction=ReactionConstraint.SOFT)

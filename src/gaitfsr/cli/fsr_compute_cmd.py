@@ -22,9 +22,9 @@ from gaitfsr.model.anthropometry import (
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
     TRACK_COLUMNS,
-    Axis,
     Perturbation,
-    Sinusoid,
+    PerturbationKind,
+    perturbation_of,
     read_perturbation_file,
     require_amplitude_deg,
     require_amplitude_m,
@@ -162,15 +162,13 @@ def perturbation_from_args(args: argparse.Namespace) -> Perturbation:
     phase = math.radians(float(args.phase_deg))
     # the model's ranges (model/perturbation.py), checked here so the message names the flag
     freq = require_frequency_hz(_need(args.frequency_hz, "--frequency-hz", kind), "--frequency-hz")
-    parts = []
+    amp_m, amp = 0.0, 0.0
     if kind in ("vertical", "combined"):
         amp_m = require_amplitude_m(_need(args.amplitude_m, "--amplitude-m", kind), "--amplitude-m")
-        parts.append(Sinusoid(Axis.VERTICAL, amp_m, freq, phase))
     if kind in ("rotation", "combined"):
         amp_deg = _need(args.amplitude_deg, "--amplitude-deg", kind)
         amp = math.radians(require_amplitude_deg(amp_deg, "--amplitude-deg"))
-        parts.append(Sinusoid(Axis.PITCH, amp, freq, phase))
-    return Perturbation(tuple(parts))
+    return perturbation_of(PerturbationKind.parse(kind), freq, amp_m, amp, phase)
 
 
 def perturbation_from_file(path: Path) -> Perturbation:
@@ -181,8 +179,10 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
+    from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.points.result import FSRPoint
+    from gaitfsr.fsr.region import compute_fsr
 
     height = require_plausible_height(args.height, "--height")
     mass = require_plausible_mass(args.mass, "--mass")
@@ -192,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]
     formulation = FSRFormulation()
     if args.formulation is not None:
-        from gaitfsr.fsr.formulation_file import load_formulation
+        from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
     if args.toe_reaction is not None:
@@ -212,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
-    from gaitfsr.fsr.executors import default_workers
+    from gaitfsr.fsr.sweep.executors import default_workers
 
     workers = max(1, min(default_workers(), len(limits))) if args.workers is None else args.workers
     if workers < 1:

@@ -16,18 +16,18 @@ from pathlib import Path
 
 from gaitfsr.cli.common import add_json_flag, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
-from gaitfsr.fsr.cache import PointCache, PointStatus
-from gaitfsr.fsr.conditions import resolve_conditions
-from gaitfsr.fsr.executors import make_executor
-from gaitfsr.fsr.region import ANCHOR_NOTES
-from gaitfsr.fsr.sweep import (
-    DEFAULT_POSITIONS_ND,
+from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.cache import PointCache
+from gaitfsr.fsr.sweep.conditions import resolve_conditions
+from gaitfsr.fsr.sweep.engine import (
     SolverName,
     SweepSettings,
     default_solver_options,
     run_sweep,
     write_outputs,
 )
+from gaitfsr.fsr.sweep.executors import make_executor
 from gaitfsr.jsonio import require_writable
 
 
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     solver = SolverName(args.solver)
     formulation = None
     if args.formulation is not None:
-        from gaitfsr.fsr.formulation_file import load_formulation
+        from gaitfsr.fsr.ocp.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
     settings = SweepSettings(

@@ -83,8 +83,9 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.cache import PointStatus
-from gaitfsr.fsr.executors import Outcome
+from gaitfsr.fsr.points.policy import gravity_reason
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.sweep.executors import Outcome
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
@@ -820,7 +821,7 @@ class EvolutionaryPoint:
 
 
 def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> SwingLimits:
-    """The bounds of the collocation formulation (``fsr/problem.py``), shared with the GA."""
+    """The bounds of the collocation formulation (``fsr/ocp/problem.py``), shared with the GA."""
     from gaitfsr.model import actuators as act
 
     rom = act.range_of_motion(body)
@@ -842,17 +843,9 @@ def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> Swi
 
 def default_swing_limits(body: BodyParameters) -> SwingLimits:
     """The thesis's GA searched the literal reading (its initial rates free)."""
-    from gaitfsr.fsr.problem import THESIS_LITERAL
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
 
     return swing_limits_from_formulation(body, THESIS_LITERAL)
-
-
-def gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
-    """Why a strict compressive stance contact is impossible (BOS falls faster than g)."""
-    reason = perturbation.gravity_violation(horizon_s)
-    if reason is None:
-        return None
-    return f"{reason} (run the soft-penalty variant to relax it)"
 
 
 def solve_boundary_point(
@@ -1146,8 +1139,8 @@ def _evaluate_padded(
 
 
 def solve_point_spec(spec: Mapping[str, Any]) -> Outcome:
-    """The sweep's task function for ``solver = evolutionary`` (``fsr/sweep.py``)."""
-    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
+    """The sweep's task function for ``solver = evolutionary`` (``fsr/sweep/engine.py``)."""
+    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     body = body_from_spec(spec["body"])
     perturbation = perturbation_from_spec(spec["perturbation"])
@@ -1181,10 +1174,11 @@ def compute_fsr_evolutionary(
     Eq. 3.5 fits, the inputs); ``formulation`` (an ``FSRFormulation``) supplies the shared
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
-    from gaitfsr.fsr.fit import LimitFit, fit_region_limit
-    from gaitfsr.fsr.problem import THESIS_LITERAL, Limit, ReactionConstraint
-    from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, FSRPoint, FSRResult
-    from gaitfsr.fsr.region import PointStatus as RegionStatus
+    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
+    from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND
+    from gaitfsr.fsr.points.result import FSRPoint, FSRResult
+    from gaitfsr.fsr.points.status import PointStatus as RegionStatus
+    from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
 
     form = formulation or THESIS_LITERAL
     s = settings or GASettings()

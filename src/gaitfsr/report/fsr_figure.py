@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.fsr.problem import Limit
-from gaitfsr.fsr.region import FSRResult, PointStatus
+from gaitfsr.fsr.ocp.problem import Limit
+from gaitfsr.fsr.points.result import FSRResult
+from gaitfsr.fsr.points.status import PointStatus
 
 FloatArray = npt.NDArray[np.float64]
 Curve = Callable[[FloatArray], FloatArray]
@@ -24,7 +25,7 @@ Curve = Callable[[FloatArray], FloatArray]
 
 def thesis_unperturbed_references() -> dict[str, tuple[Curve, Curve]]:
     """The thesis's Table 2 at f = A = 0: {label: (lower(x), upper(x))}, both kinds."""
-    from gaitfsr.fsr.tables import table2
+    from gaitfsr.fsr.published.tables import table2
     from gaitfsr.model.perturbation import PerturbationKind
 
     out: dict[str, tuple[Curve, Curve]] = {}
@@ -101,7 +102,7 @@ def fsr_figure(
 
 
 def _draw_published(ax: Any) -> None:
-    from gaitfsr.fsr.tables import published_limits
+    from gaitfsr.fsr.published.tables import published_limits
 
     by_source: dict[str, list[tuple[float, float]]] = {}
     for point in published_limits():

@@ -1,6 +1,6 @@
 """On-disk cache of FSR boundary points: one JSON file per point, keyed by a content hash.
 
-A sweep (``fsr/sweep.py``) is a list of independent tasks, one per boundary point
+A sweep (``fsr/sweep/engine.py``) is a list of independent tasks, one per boundary point
 (condition x limit x x_nd). Each task's *spec* is a JSON-able mapping holding everything
 that determines its answer: the body, the perturbation, the grid point, the limit, the
 solver settings, and :data:`FORMULATION_VERSION`. The cache key is the SHA-256 of the
@@ -38,10 +38,11 @@ from typing import Any
 import numpy as np
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.jsonio import atomic_open, atomic_write_text, to_plain
 
 #: Version of the boundary-point problem's *definition* (Eq. 3.3-3.4 stated as constraints,
-#: see ``fsr/problem.py``). Bump it only when the problem being solved changes (a new
+#: see ``fsr/ocp/problem.py``). Bump it only when the problem being solved changes (a new
 #: constraint, a changed bound, a different contact law), not with every release: it is
 #: part of every cache key, so bumping it invalidates every cached point.
 FORMULATION_VERSION = "fsr-point-3"
@@ -52,24 +53,6 @@ RECORD_SCHEMA_VERSION = 1
 #: Significant digits kept for floats in a spec before hashing, so that 0.1 + 0.2 and 0.3
 #: (or a grid computed on another machine) hash alike.
 HASH_SIGNIFICANT_DIGITS = 12
-
-
-class PointStatus(Enum):
-    """Outcome of one boundary point (same vocabulary as the collocation solver's FSRPoint)."""
-
-    SOLVED = "solved"
-    INFEASIBLE = "infeasible"
-    FAILED = "failed"
-
-    @classmethod
-    def parse(cls, text: str | PointStatus) -> PointStatus:
-        if isinstance(text, PointStatus):
-            return text
-        for member in cls:
-            if member.value == str(text).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown point status {text!r}; expected one of: {allowed}")
 
 
 def canonical(value: Any) -> Any:

@@ -1,9 +1,9 @@
 """FSR sweeps over conditions, one cached task per boundary point (thesis Tables 1-2).
 
-A sweep takes conditions (``fsr/conditions.py``: perturbation x body x contact mode) and
+A sweep takes conditions (``fsr/sweep/conditions.py``: perturbation x body x contact mode) and
 a grid of positions; each condition x limit x x_nd is an independent task
-(:mod:`gaitfsr.fsr.cache`), so a sweep resumes after an interruption and scales out
-(:mod:`gaitfsr.fsr.executors`). After the points, :func:`condition_fits` fits Eq. 3.5 per
+(:mod:`gaitfsr.fsr.sweep.cache`), so a sweep resumes after an interruption and scales out
+(:mod:`gaitfsr.fsr.sweep.executors`). After the points, :func:`condition_fits` fits Eq. 3.5 per
 condition (Table 1's layout) and :func:`kind_models` Eq. 3.6 across the conditions of
 each kind (Table 2's layout); :func:`write_outputs` writes them as CSV.
 """
@@ -21,35 +21,42 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from gaitfsr.errors import InputError, Interrupted
-from gaitfsr.fsr.audit import more_extreme, suspect_points
-from gaitfsr.fsr.cache import (
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
+from gaitfsr.fsr.points.audit import more_extreme
+from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
+from gaitfsr.fsr.points.policy import (
+    ANCHOR_NOTES,
+    DEFAULT_POSITIONS_ND,
+    REFINE_ROUNDS,
+    refinement_pairs,
+)
+from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
+from gaitfsr.fsr.sweep.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
     PointCache,
     PointRecord,
-    PointStatus,
     Task,
     canonical,
 )
-from gaitfsr.fsr.conditions import (
+from gaitfsr.fsr.sweep.conditions import (
     Condition,
     ContactMode,
     perturbation_spec,
 )
-from gaitfsr.fsr.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
-from gaitfsr.fsr.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
-from gaitfsr.fsr.grid import sweep_order, warm_start_sources
-from gaitfsr.fsr.problem import FSRFormulation, Limit
-from gaitfsr.fsr.region import ANCHOR_NOTES
+from gaitfsr.fsr.sweep.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
+from gaitfsr.fsr.sweep.layout import (
+    CONDITIONS_CSV,
+    MANIFEST_JSON,
+    POINTS_CSV,
+    TABLE1_CSV,
+    TABLE2_CSV,
+    Family,
+)
 from gaitfsr.jsonio import atomic_write_text
-from gaitfsr.model.perturbation import Perturbation, PerturbationKind
-
-#: The boundary-point grid of the collocation issue: x_nd from -2.25 to 0, steps of 0.25.
-DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(x) for x in np.linspace(-2.25, 0.0, 10))
-
+from gaitfsr.model.perturbation import PerturbationKind
 
 # --------------------------------------------------------------------------- tasks
 
@@ -71,11 +78,11 @@ class SweepSettings:
     solver: SolverName = SolverName.COLLOCATION
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     #: Collocation only: each point (but the first of each condition and limit)
-    #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.grid`), as
+    #: warm-starts from its neighbour's cached solution (:mod:`gaitfsr.fsr.points.grid`), as
     #: :func:`~gaitfsr.fsr.region.compute_fsr` does; False solves every point cold.
     warm_starts: bool = True
     #: With warm starts: re-solve points that look like poorer local optima than their
-    #: neighbours (:mod:`gaitfsr.fsr.audit`) from each neighbour, as further cached tasks,
+    #: neighbours (:mod:`gaitfsr.fsr.points.audit`) from each neighbour, as further cached tasks,
     #: and report the most extreme swing found.
     refine: bool = True
     #: With warm starts: the first point of a perturbed condition's chain is solved both
@@ -305,18 +312,6 @@ def condition_fits(
     return out
 
 
-class Family(Enum):
-    """Which contact variants an Eq. 3.6 model is fitted over (Table 2's layout).
-
-    ``strict``: only strict rows (conditions beyond g drop out as infeasible).
-    ``soft-where-needed``: strict rows, and the soft row where the strict one is missing
-    because the BOS exceeds g: closest to the thesis, which penalized throughout.
-    """
-
-    STRICT = "strict"
-    SOFT_WHERE_NEEDED = "soft-where-needed"
-
-
 @dataclass(frozen=True, slots=True)
 class KindModel:
     """Eq. 3.6 for one kind, family, body, limit and coefficient (a Table 2 cell)."""
@@ -436,14 +431,14 @@ def collocation_options(
 ) -> dict[str, Any]:
     """The collocation settings a sweep hashes: mesh, IPOPT options and the formulation.
 
-    The formulation is ``fsr/problem.py``'s default unless given (its contact mode comes
+    The formulation is ``fsr/ocp/problem.py``'s default unless given (its contact mode comes
     from each condition, so its ``toe_reaction`` is dropped); it is recorded whole, so
     that a change of any choice, or of any default, changes every key.
     """
     from dataclasses import asdict
 
-    from gaitfsr.fsr.collocation import SolverOptions
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS
+    from gaitfsr.fsr.ocp.collocation import SolverOptions
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
 
     form = (formulation or FSRFormulation()).to_dict()
     form.pop("toe_reaction")
@@ -463,7 +458,7 @@ def problem_key(spec: Mapping[str, Any]) -> str:
 
 #: Per worker process: built problems and NLPs by everything but x_nd (a sweep sends many
 #: points of one condition to each worker; building the NLP is the costly part).
-_COLLOCATION_CACHE: dict[str, tuple[Any, Any, tuple[float, float], str | None]] = {}
+_COLLOCATION_CACHE: dict[str, tuple[Any, Any, Any]] = {}
 _COLLOCATION_CACHE_SIZE = 8  # ~150 MB each; chains run depth-first, so few are live
 
 
@@ -475,22 +470,22 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
     outcome, for the points that start from it.
     """
-    from gaitfsr.fsr.collocation import (
+    from gaitfsr.fsr.ocp.collocation import (
         HermiteSimpson,
         SolverOptions,
         solution_from_warm_arrays,
         warm_arrays,
     )
-    from gaitfsr.fsr.conditions import body_from_spec, perturbation_from_spec
-    from gaitfsr.fsr.formulation_file import formulation_from_dict
-    from gaitfsr.fsr.problem import FSRProblem, ReactionConstraint
-    from gaitfsr.fsr.problem import Limit as ProblemLimit
-    from gaitfsr.fsr.region import (
-        body_model,
-        reachable_range_nd,
+    from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
+    from gaitfsr.fsr.ocp.problem import FSRProblem, ReactionConstraint
+    from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import (
+        point_checks,
         solve_boundary_point,
         solve_boundary_point_seeded,
     )
+    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value
@@ -517,23 +512,16 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         problem = FSRProblem(
             body, perturbation, ProblemLimit.parse(str(spec["limit"])), dyn, act, form
         )
-        reason = None if soft else _gravity_reason(perturbation, form.duration_bounds_s[1])
-        reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
-        nlp = None if reason else HermiteSimpson(problem.build(), n_intervals, ipopt)
-        entry = (problem, nlp, reach, reason)
+        checks = point_checks(problem)
+        nlp = None if checks.gravity else HermiteSimpson(problem.build(), n_intervals, ipopt)
+        entry = (problem, nlp, checks)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
     _COLLOCATION_CACHE[key] = entry
-    problem, nlp, reach, reason = entry
-    if reason is not None:
-        return Outcome(PointStatus.INFEASIBLE, {}, reason)
-    if not reach[0] <= x_nd <= reach[1]:
-        return Outcome(
-            PointStatus.INFEASIBLE,
-            {},
-            f"x_nd = {x_nd:g} is outside [{reach[0]:.2f}, {reach[1]:.2f}], the COM positions "
-            "a toe-off posture within the posture box can reach",
-        )
+    problem, nlp, checks = entry
+    why = checks.infeasible_reason(x_nd)
+    if why is not None:
+        return Outcome(PointStatus.INFEASIBLE, {}, why)
     start = solution_from_warm_arrays(warm) if warm is not None else None
     origin: str | None = None
     if start is not None and spec.get(STARTS) == SEED_AND_GUESSES:
@@ -553,14 +541,6 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         result["v_nd"] = float(point.v_nd)
     arrays = warm_arrays(point.trajectory) if point.trajectory is not None else None
     return Outcome(PointStatus(point.status.value), result, point.message, arrays)
-
-
-def _gravity_reason(perturbation: Perturbation, horizon_s: float) -> str | None:
-    """Why strict compressive contact is impossible: the BOS falls faster than g."""
-    reason = perturbation.gravity_violation(horizon_s)
-    if reason is None:
-        return None
-    return f"{reason}; the soft-penalty variant of this condition relaxes it"
 
 
 @dataclass(frozen=True, slots=True)
@@ -615,10 +595,6 @@ def run_sweep(
     )
 
 
-#: Rounds of refinement tasks (a refined point can help its neighbour in the next round).
-REFINE_ROUNDS = 6
-
-
 def _refine_rows(
     conditions: Sequence[Condition],
     settings: SweepSettings,
@@ -652,17 +628,14 @@ def _refine_rows(
             idx.sort(key=lambda i: rows[i].x_nd)
             ok = [i for i in idx if rows[i].status is PointStatus.SOLVED]
             # too few points to judge come back unflagged (audit.suspect_points)
-            flags = suspect_points([rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok], limit)
-            for k in np.flatnonzero(flags):
-                for j in (k - 1, k + 1):
-                    if not 0 <= j < len(ok):
-                        continue
-                    row, neighbour = rows[ok[k]], rows[ok[j]]
-                    spec = point_spec(by_name[name], limit, row.x_nd, settings, neighbour.key)
-                    task = Task(spec)
-                    if task.key not in tried:
-                        tried.add(task.key)
-                        jobs.append((ok[k], task, neighbour.x_nd))
+            xs, vs = [rows[i].x_nd for i in ok], [rows[i].v_nd for i in ok]
+            for k, j in refinement_pairs(xs, vs, limit):
+                row, neighbour = rows[ok[k]], rows[ok[j]]
+                spec = point_spec(by_name[name], limit, row.x_nd, settings, neighbour.key)
+                task = Task(spec)
+                if task.key not in tried:  # each (point, neighbour record) once
+                    tried.add(task.key)
+                    jobs.append((ok[k], task, neighbour.x_nd))
         if not jobs:
             break
         extra = run_tasks(
@@ -709,12 +682,6 @@ def _refine_rows(
 
 
 # --------------------------------------------------------------------------- outputs
-
-POINTS_CSV = "points.csv"
-TABLE1_CSV = "table1.csv"
-TABLE2_CSV = "table2.csv"
-CONDITIONS_CSV = "conditions.csv"
-MANIFEST_JSON = "sweep.json"
 
 TABLE1_COLUMNS = (
     "condition", "kind", "frequency_hz", "amplitude_m", "amplitude_rad", "amplitude_deg",
