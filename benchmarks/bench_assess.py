@@ -7,7 +7,7 @@
   ``--workers 2`` against ``--workers 1`` on fresh output folders; target speed-up >= 1.5,
   and CPU time over wall time >= 1.5 cores (both cores used). The machine's load average
   is printed with it: on a shared machine other work takes cores too.
-- the demo's wall time (``run_demo`` in a fresh process): target < 180 s.
+- the demo's wall time (``run_synthetic_study`` in a fresh process): target < 180 s.
 """
 
 from __future__ import annotations
@@ -151,9 +151,9 @@ def _cohort(tmp: Path) -> list[Result]:
 
 def _demo(tmp: Path) -> list[Result]:
     code = (
-        "from gaitfsr.demo import run_demo\n"
+        "from gaitfsr.pipeline.demo import run_synthetic_study\n"
         "if __name__ == '__main__':\n"
-        f"    run_demo({str(tmp / 'demo')!r})\n"
+        f"    run_synthetic_study({str(tmp / 'demo')!r})\n"
     )
     script = tmp / "run_demo.py"
     script.write_text(code)

@@ -65,7 +65,8 @@ _FRAME_SCRIPT = r"""
 import json, sys, time, warnings
 import numpy as np
 warnings.simplefilter("ignore")
-from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver
+from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver
+from gaitfsr.pipeline.options import FSRSpec
 from gaitfsr.live.engine import LiveProcessor
 from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.mocap.c3d import read_trial

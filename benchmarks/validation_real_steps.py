@@ -71,7 +71,7 @@ def _value(summary: dict[str, Any], key: str) -> float:
 
 
 def assess_all(recordings: tuple[str, ...] = RECORDINGS) -> list[Row]:
-    from gaitfsr.assess import assess_trial
+    from gaitfsr.pipeline.assess import assess_trial
 
     os.environ.setdefault("GAITFSR_CACHE_DIR", str(ROOT / "benchmarks" / "out" / "subject-fsr"))
     rows = []

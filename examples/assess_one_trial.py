@@ -11,8 +11,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from gaitfsr.assess import AssessmentResult, assess_trial
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize_c3d
+from gaitfsr.pipeline.assess import AssessmentResult, assess_trial
 
 
 def main(out_dir: str | Path | None = None) -> AssessmentResult:

@@ -11,7 +11,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-from gaitfsr.cohort_run import CohortResult, run_cohort
 from gaitfsr.mocap.synthetic import (
     PARTICIPANTS,
     SyntheticSpec,
@@ -19,6 +18,7 @@ from gaitfsr.mocap.synthetic import (
     low_perturbation,
     synthesize_c3d,
 )
+from gaitfsr.pipeline.cohort import CohortResult, run_cohort
 
 
 def main(out_dir: str | Path | None = None, workers: int | None = None) -> CohortResult:

@@ -154,9 +154,9 @@ def test_an_interrupted_region_raises_and_the_subject_cache_stays_empty(
 ) -> None:
     from functools import partial
 
-    from gaitfsr.assess import CACHE_ENV, subject_limits
     from gaitfsr.fsr import region
     from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.pipeline.subject_fsr import CACHE_ENV, subject_limits
 
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "subject-fsr"))
     # the subject's region on a coarse mesh: the interrupt, not the mesh, is under test

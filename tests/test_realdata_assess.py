@@ -8,9 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from gaitfsr.assess import STEP_COLUMNS, AssessmentResult, assess_trial
 from gaitfsr.cli import main
 from gaitfsr.errors import InputError
+from gaitfsr.pipeline.assess import AssessmentResult, assess_trial
+from gaitfsr.pipeline.outputs import STEP_COLUMNS
 
 pytestmark = pytest.mark.realdata
 
@@ -83,7 +84,7 @@ def test_plugin_gait_without_body_values_is_refused(
 
 
 def test_cohort_of_the_recordings(shared_data: Path, tmp_path: Path) -> None:
-    from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.pipeline.cohort import run_cohort
 
     trials = _trials(shared_data)
     manifest = tmp_path / "manifest.csv"

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from gaitfsr.assess import assess_trial
+from gaitfsr.pipeline.assess import assess_trial
 
 RECORDINGS = (
     "treadmill/treadmill_events.c3d",

@@ -302,8 +302,8 @@ def test_harness_sees_console_errors_and_broken_images(tmp_path: Path) -> None:
 def test_assessment_report_renders_in_chromium(tmp_path: Path) -> None:
     """A real report: a synthetic perturbed trial assessed end to end, opened in Chromium."""
     _chromium_or_skip()
-    from gaitfsr.assess import assess_trial
     from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize_c3d
+    from gaitfsr.pipeline.assess import assess_trial
 
     trial = tmp_path / "synthetic.c3d"
     synthesize_c3d(trial, SyntheticSpec(duration_s=12.0, perturbation=low_perturbation(True)))

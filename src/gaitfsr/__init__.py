@@ -52,8 +52,8 @@ _LAZY: dict[str, str] = {
     "compute_trial_measures": "gaitfsr.measures.trial_measures",
     "TrialMeasures": "gaitfsr.measures.trial_measures",
     "spearman_table": "gaitfsr.measures.cohort",
-    "assess_trial": "gaitfsr.assess",
-    "run_cohort": "gaitfsr.cohort_run",
+    "assess_trial": "gaitfsr.pipeline.assess",
+    "run_cohort": "gaitfsr.pipeline.cohort",
 }
 
 __all__ = [
@@ -105,8 +105,6 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from gaitfsr.assess import assess_trial
-    from gaitfsr.cohort_run import run_cohort
     from gaitfsr.fsr.limits import FSRLimits
     from gaitfsr.fsr.region import FSRResult, compute_fsr
     from gaitfsr.fsr.tables import fsr_limits
@@ -122,3 +120,5 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from gaitfsr.model.dynamics import SwingModel
     from gaitfsr.model.perturbation import Perturbation, PerturbationKind
     from gaitfsr.model.simulate import BatchSimulator, simulate
+    from gaitfsr.pipeline.assess import assess_trial
+    from gaitfsr.pipeline.cohort import run_cohort

@@ -13,11 +13,10 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import require_finite_positive
+from gaitfsr.types import FloatArray as FloatArray  # re-exported: model/ imports it here
 
 #: Gravitational acceleration used throughout, m/s^2 (thesis §2.7.2.1: 9.81).
 G = 9.81
-
-FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)

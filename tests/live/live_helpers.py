@@ -83,7 +83,7 @@ def replay_and_listen(
 
 def offline_steps(trial: Path, out: Path) -> list[dict[str, str]]:
     """assess's steps.csv for ``trial`` with the events live can see (markers only)."""
-    from gaitfsr.assess import assess_trial
+    from gaitfsr.pipeline.assess import assess_trial
 
     res = assess_trial(trial, out_dir=out, events="kinematic")
     with res.files["steps"].open(encoding="utf-8") as handle:

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from live_helpers import stream_name
 
-from gaitfsr.assess import STEP_COLUMNS
 from gaitfsr.cli import main
+from gaitfsr.pipeline.outputs import STEP_COLUMNS
 
 GAITFSR = [sys.executable, "-c", "import sys; from gaitfsr.cli import main; sys.exit(main())"]
 

@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitfsr.assess import FSRSpec, PlatformRecord, limits_resolver, steps_toe_offs
 from gaitfsr.errors import InputError
 from gaitfsr.live.engine import FrameBuffer, LiveProcessor, LiveSettings
 from gaitfsr.live.lsl import StreamClock, marker_stream_info, parse_layout, pylsl_module
@@ -18,6 +17,8 @@ from gaitfsr.measures.states import PerturbationCondition
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize
 from gaitfsr.mocap.trial import Trial
+from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver, steps_toe_offs
+from gaitfsr.pipeline.options import FSRSpec
 
 
 def test_buffer_marks_skipped_frames_dropped_and_ignores_repeats() -> None:

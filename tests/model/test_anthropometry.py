@@ -73,13 +73,13 @@ def test_one_body_range_for_every_reader_and_command(
 ) -> None:
     """The model, assess, kinematics, C3D metadata and sweep condition files refuse the
     same bodies (model/anthropometry.py), and accept the same ones."""
-    from gaitfsr import cohort_run
-    from gaitfsr.assess import body_values
     from gaitfsr.cli.mocap_cmd import subject_for
     from gaitfsr.fsr.conditions import load_conditions
     from gaitfsr.mocap import c3d
     from gaitfsr.mocap.trial import Subject
     from gaitfsr.model import anthropometry
+    from gaitfsr.pipeline import cohort as cohort_run
+    from gaitfsr.pipeline.assess import body_values
 
     trial: Any = SimpleNamespace(subject=Subject(), path="t.c3d")
     conditions = tmp_path / "c.csv"

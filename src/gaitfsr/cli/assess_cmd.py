@@ -1,6 +1,7 @@
 """``gaitfsr assess``, ``gaitfsr cohort`` and ``gaitfsr demo``.
 
-Thin layer over :mod:`gaitfsr.assess`, :mod:`gaitfsr.cohort_run` and :mod:`gaitfsr.demo`:
+Thin layer over :mod:`gaitfsr.pipeline.assess`, :mod:`gaitfsr.pipeline.cohort` and
+:mod:`gaitfsr.pipeline.demo`:
 argument parsing, progress bars on stderr, a short human summary or ``--json`` on stdout.
 """
 
@@ -223,7 +224,9 @@ def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
 
 
 def run_assess(args: argparse.Namespace) -> int:
-    from gaitfsr.assess import FSRSpec, assess_trial, find_trials
+    # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
+    from gaitfsr.pipeline.assess import assess_trial, find_trials
+    from gaitfsr.pipeline.options import FSRSpec
 
     trials = find_trials(args.trial)
     fsr = FSRSpec.parse(args.fsr)
@@ -291,7 +294,8 @@ def run_assess(args: argparse.Namespace) -> int:
 
 
 def run_cohort(args: argparse.Namespace) -> int:
-    from gaitfsr.cohort_run import run_cohort as run
+    # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
+    from gaitfsr.pipeline.cohort import run_cohort as run
 
     with progress_bar(enabled=not args.json) as progress:
         task = progress.add_task("cohort", total=None)
@@ -323,10 +327,11 @@ def run_cohort(args: argparse.Namespace) -> int:
 
 def run_demo(args: argparse.Namespace) -> int:
     if args.live:
-        from gaitfsr.cli.live_cmd import run_live_demo_cmd
+        from gaitfsr.cli.live_cmd import run_live_demo_cmd  # lazy: pylsl, only for --live
 
         return run_live_demo_cmd(args)
-    from gaitfsr.demo import run_demo as run
+    # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
+    from gaitfsr.pipeline.demo import run_synthetic_study as run
 
     with progress_bar(enabled=not args.json) as progress:
         result = run(Path(args.out), quick=args.quick, progress=progress)

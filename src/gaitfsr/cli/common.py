@@ -9,9 +9,12 @@ import warnings
 from typing import Any
 
 import numpy as np
+from rich.console import Console
+from rich.table import Table
 
 from gaitfsr import jsonio
 from gaitfsr.errors import InputError
+from gaitfsr.model.anthropometry import BodyParameters, winter
 
 
 def one_line_warnings() -> None:
@@ -60,6 +63,29 @@ def add_body_options(parser: argparse.ArgumentParser, required: bool = False) ->
         type=float,
         default=1.0,
         help="multiplies every joint's maximum torque (default 1)",
+    )
+
+
+def body_from_args(args: argparse.Namespace) -> BodyParameters:
+    return winter(args.height, args.mass, args.strength, args.strength_scale)
+
+
+def print_segment_table(body: BodyParameters, console: Console | None = None) -> None:
+    table = Table(title=f"Seven-segment body: {body.height_m:g} m, {body.mass_kg:g} kg")
+    for col in ("segment", "mass (kg)", "length (m)", "COM from proximal (m)", "I (kg m^2)"):
+        table.add_column(col, justify="right" if col != "segment" else "left")
+    for s in body.segments:
+        table.add_row(
+            s.name,
+            f"{s.mass_kg:.3f}",
+            f"{s.length_m:.4f}",
+            f"{s.com_from_proximal_m:.4f}",
+            f"{s.inertia_kgm2:.5f}",
+        )
+    (console or Console()).print(table)
+    (console or Console()).print(
+        f"foot length {body.foot_length_m:.4f} m, strength {body.strength.value} "
+        f"x{body.strength_scale:g} ({body.source})"
     )
 
 

@@ -181,6 +181,7 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: CasADi and the solvers load when the command runs (`gaitfsr --help` stays fast)
     from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
 
@@ -192,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]
     formulation = FSRFormulation()
     if args.formulation is not None:
+        # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
         from gaitfsr.fsr.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
@@ -201,7 +203,9 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--toe-reaction must be hard or soft, got {args.toe_reaction!r}")
         formulation = formulation.with_(toe_reaction=ReactionConstraint(reaction))
     if args.toe_off_from:
-        from gaitfsr.assess import formulation_with_toe_off, measure_files_toe_off
+        # lazy: the trial readers load only for --toe-off-from
+        from gaitfsr.pipeline.assess import measure_files_toe_off
+        from gaitfsr.pipeline.subject_fsr import formulation_with_toe_off
 
         state, notes = measure_files_toe_off(args.toe_off_from)
         for note in notes:
@@ -212,6 +216,7 @@ def run(args: argparse.Namespace) -> int:
     mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
     if not 4 <= mesh <= 200:
         raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
+    # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
     from gaitfsr.fsr.executors import default_workers
 
     workers = max(1, min(default_workers(), len(limits))) if args.workers is None else args.workers
@@ -234,6 +239,7 @@ def run(args: argparse.Namespace) -> int:
                 bar.advance(task)
 
             if args.solver == "evolutionary":
+                # lazy: the evolutionary solver needs the optional pymoo/cma extra
                 from gaitfsr.fsr.evolutionary import compute_fsr_evolutionary
 
                 result = compute_fsr_evolutionary(

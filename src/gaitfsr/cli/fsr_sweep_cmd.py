@@ -111,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     solver = SolverName(args.solver)
     formulation = None
     if args.formulation is not None:
+        # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
         from gaitfsr.fsr.formulation_file import load_formulation
 
         formulation = load_formulation(args.formulation)
@@ -135,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
         )
     paths = write_outputs(result, out)
     if not args.no_figure:
+        # lazy: matplotlib loads only when the figure is drawn
         from gaitfsr.report.sweep_figures import write_sweep_grid
 
         paths["fig8_grid.png"] = write_sweep_grid(out)

@@ -162,6 +162,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _perturbation(args: argparse.Namespace) -> Any:
+    # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
     from gaitfsr.measures.states import PerturbationCondition
     from gaitfsr.model.perturbation import PerturbationKind
 
@@ -180,6 +181,7 @@ def _perturbation(args: argparse.Namespace) -> Any:
 
 
 def run_live_cmd(args: argparse.Namespace) -> int:
+    # lazy: pylsl and the live engine load when the command runs
     from gaitfsr.live.session import LiveOptions, run_live, summary_text
 
     if args.max_steps is not None and args.max_steps < 1:
@@ -209,7 +211,7 @@ def run_live_cmd(args: argparse.Namespace) -> int:
 
 
 def run_replay_cmd(args: argparse.Namespace) -> int:
-    from gaitfsr.live.lsl import Faults, replay_trial
+    from gaitfsr.live.lsl import Faults, replay_trial  # lazy: pylsl, when the command runs
 
     faults = Faults(
         drop_fraction=args.drop, outage_at_s=args.outage_at, outage_s=args.outage, seed=args.seed
@@ -249,6 +251,7 @@ def run_live_demo_cmd(args: argparse.Namespace) -> int:
     """``gaitfsr demo --live``: a synthetic replay followed live (``live/demo.py``)."""
     from pathlib import Path
 
+    # lazy: pylsl and the live engine load when the command runs
     from gaitfsr.live.demo import run_live_demo
     from gaitfsr.live.session import summary_text
 

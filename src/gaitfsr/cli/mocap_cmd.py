@@ -72,10 +72,8 @@ def run_kinematics(args: argparse.Namespace) -> int:
     out = require_writable(Path(args.out))  # before the trial is read and processed
     given = None
     if args.height is not None and args.mass is not None:
-        given = Subject(
-            height_m=require_plausible_height(args.height, "--height"),
-            mass_kg=require_plausible_mass(args.mass, "--mass"),
-        )
+        # both given: the file's metadata is not used (checked once, by subject_for)
+        given = Subject(height_m=args.height, mass_kg=args.mass)
     trial = read_trial(args.trial, subject=given)
     trial = replace(trial, subject=subject_for(trial, args.height, args.mass))
     ms = load_markerset(args.markers) if args.markers else None

@@ -15,12 +15,16 @@ import math
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 from rich.console import Console
 from scipy.optimize import brentq
 
-from gaitfsr.cli.common import add_body_options, add_json_flag, emit_json
-from gaitfsr.cli.model_cmd import body_from_args, print_segment_table
+from gaitfsr.cli.common import (
+    add_body_options,
+    add_json_flag,
+    body_from_args,
+    emit_json,
+    print_segment_table,
+)
 from gaitfsr.errors import ComputationError
 from gaitfsr.model.contact import contact_parameters
 from gaitfsr.model.dynamics import SwingModel
@@ -30,8 +34,7 @@ from gaitfsr.model.kinematics import base_vector
 from gaitfsr.model.perturbation import Perturbation, vertical
 from gaitfsr.model.simulate import EventKind, SimulationResult, evaluate_points, simulate
 from gaitfsr.report.stick_figure import save_png, stick_figure
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Demo perturbation: vertical BOS displacement 2 cm at 1 Hz (thesis Table 2's mildest).
 DEMO_AMPLITUDE_M = 0.02
@@ -83,7 +86,7 @@ def register_swing(model_sub: argparse._SubParsersAction) -> None:  # type: igno
     demo.add_argument("--out", type=Path, default=Path("swing-out"), help="output directory")
     add_body_options(demo)
     add_json_flag(demo)
-    demo.set_defaults(func=run_demo)
+    demo.set_defaults(func=run_swing_cmd)
 
 
 def _posture(left_knee_rad: float) -> FloatArray:
@@ -162,7 +165,7 @@ def run_swing(model: SwingModel, perturbation: Perturbation) -> SimulationResult
     )
 
 
-def run_demo(args: argparse.Namespace) -> int:
+def run_swing_cmd(args: argparse.Namespace) -> int:
     body = body_from_args(args)
     console = Console(stderr=bool(args.json))
     if not args.json:

@@ -24,6 +24,7 @@ def run_live_demo(
     emit: Callable[[str], None] | None = None,
 ) -> LiveRun:
     """Write the synthetic trial into ``out_dir``, replay it and run live on it."""
+    # lazy: the synthetic-trial writer (ezc3d) loads only for `gaitfsr demo --live`
     from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize_c3d
 
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -42,7 +42,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.assess import relabel, step_rows
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.measures.states import PerturbationCondition, StepStates
@@ -59,6 +58,8 @@ from gaitfsr.mocap.steps import (
     trial_kinematics,
 )
 from gaitfsr.mocap.trial import Event, Subject, Trial
+from gaitfsr.pipeline.assess import relabel
+from gaitfsr.pipeline.outputs import step_rows
 from gaitfsr.units import Normalization
 
 FloatArray = npt.NDArray[np.float64]

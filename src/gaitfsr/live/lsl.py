@@ -340,8 +340,9 @@ def replay_trial(
     the same time sees the first frame, and up to ``reconnect_wait_s`` for it to
     reconnect after an outage; ``stop`` ends the replay early.
     """
-    from gaitfsr.assess import find_trials
+    # lazy: the trial readers (ezc3d) load only when a trial is replayed
     from gaitfsr.mocap.c3d import read_trial
+    from gaitfsr.pipeline.assess import find_trials
 
     if not (0.0 < speed <= 100.0):
         raise InputError(f"--speed {speed}: give a factor in (0, 100]")
@@ -515,7 +516,8 @@ class StepsOutlet:
     """The ``gaitfsr-steps`` LSL stream: one JSON text sample per step."""
 
     def __init__(self, pylsl: ModuleType, name: str = STEPS_STREAM) -> None:
-        from gaitfsr.assess import STEP_COLUMNS
+        # lazy: the measures stack loads only when the steps outlet is opened
+        from gaitfsr.pipeline.outputs import STEP_COLUMNS
 
         info = pylsl.StreamInfo(name, "Markers", 1, 0.0, pylsl.cf_string, f"{name}-{os.getpid()}")
         fields = info.desc().append_child("fields")

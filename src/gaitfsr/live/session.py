@@ -3,7 +3,7 @@
 Each step goes to every sink as soon as :class:`~gaitfsr.live.engine.LiveProcessor`
 returns it: a JSON line on stdout (steps.csv's field names), a sample on the
 ``gaitfsr-steps`` LSL outlet, and the page's state. The FSR comes from the source
-``assess`` uses (``--fsr thesis|subject|DIR``, :func:`gaitfsr.assess.limits_resolver`).
+``assess`` uses (``--fsr thesis|subject|DIR``, :func:`gaitfsr.pipeline.assess.limits_resolver`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from gaitfsr.assess import (
-    STEP_COLUMNS,
-    FSRChoice,
-    FSRSpec,
-    PlatformRecord,
-    limits_resolver,
-)
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.jsonio import to_json
@@ -43,6 +36,9 @@ from gaitfsr.mocap.markersets import load_markerset
 from gaitfsr.mocap.trial import Subject, Trial
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver
+from gaitfsr.pipeline.options import FSRChoice, FSRSpec
+from gaitfsr.pipeline.outputs import STEP_COLUMNS
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,8 +5,9 @@
 - M_L(n) and M_U(n) per step over the trial's time (thesis §4.3.1, Table 3);
 - the XCOM margin of stability b_min per step (Eq. 4.1, Eq. 2.9-2.11).
 
-Inputs are plain arrays of values already computed elsewhere; the only computation here
-is the amplitude spectrum drawn for the reader (:func:`amplitude_spectrum`), which is a
+Inputs are values already computed elsewhere (:class:`ReportInputs`: each step with the
+ExFSR and margins the measures found); the only computation here is the amplitude
+spectrum drawn for the reader (:func:`amplitude_spectrum`), which is a
 picture of the signal, not a measure: the perturbation condition the measures use comes
 from ``mocap/platform.py``. Figures are :class:`matplotlib.figure.Figure` objects made
 without pyplot's global state, so they are safe in worker processes.
@@ -15,7 +16,7 @@ without pyplot's global state, so they are safe in worker processes.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,12 +27,12 @@ from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.limits import FSRLimits
-from gaitfsr.measures.exfsr import ExFSR
-from gaitfsr.measures.states import PerturbationCondition, StepState, StepStates
+from gaitfsr.measures.exfsr import ExFSR, StepMargin
+from gaitfsr.measures.states import PerturbationCondition, StepState
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.report.html import EmbeddedFigure, embed_figure
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.report.measures_figures import exfsr_step_figure, toe_off_states_figure
+from gaitfsr.types import FloatArray
 
 #: Colours by standing foot, used by every per-step figure of the report.
 SIDE_COLOURS = {"left": "#1f77b4", "right": "#d62728"}
@@ -308,17 +309,44 @@ def exfsr_strip_figure(
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class StepResult:
+    """One step as the report draws it: its COM states and what the measures found.
+
+    ``exfsr`` is the ExFSR the step was measured in and ``margin`` its M_L(n), M_U(n)
+    with the times they were reached (§4.3.1; None: the step was not evaluated);
+    ``b_min_m`` its XCOM margin (Eq. 4.1; NaN when unavailable).
+    """
+
+    step: StepState
+    valid: bool
+    exfsr: ExFSR | None = None
+    margin: StepMargin | None = None
+    b_min_m: float = math.nan
+
+    @property
+    def has_margins(self) -> bool:
+        """Valid, with both ExFSR margins finite (what the FSR figures draw)."""
+        m = self.margin
+        return (
+            self.valid
+            and self.exfsr is not None
+            and m is not None
+            and math.isfinite(m.m_lower)
+            and math.isfinite(m.m_upper)
+        )
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class ReportInputs:
     """What the report's figures are drawn from (all computed elsewhere).
 
-    ``rows``: steps.csv's rows; ``limits_of``: the FSR of a step's condition, as the
-    measures used it; ``condition``: the whole trial's perturbation; the platform arrays
-    are None without platform markers.
+    ``steps``: every step with its results; ``fsr``: the FSR of the whole trial's
+    ``condition``, as the measures used it; the platform arrays are None without
+    platform markers.
     """
 
-    rows: Sequence[Mapping[str, Any]]
-    states: StepStates
-    limits_of: Callable[[PerturbationCondition], FSRLimits]
+    steps: Sequence[StepResult]
+    fsr: FSRLimits
     condition: PerturbationCondition
     platform_time_s: FloatArray | None = None
     platform_vertical_m: FloatArray | None = None
@@ -329,65 +357,46 @@ class ReportInputs:
 MAX_STRIP_STEPS = 48
 
 
-def _valid_margins(rows: Sequence[Mapping[str, Any]]) -> dict[int, tuple[float, float]]:
-    return {
-        int(r["step"]): (float(r["M_L"]), float(r["M_U"]))
-        for r in rows
-        if r.get("valid") and _finite(r.get("M_L")) and _finite(r.get("M_U"))
-    }
-
-
-def _toe_off_figure(data: ReportInputs, margins: dict[int, tuple[float, float]]) -> Figure:
-    from gaitfsr.report.measures_figures import toe_off_states_figure
-
+def _toe_off_figure(data: ReportInputs, drawn: Sequence[StepResult]) -> Figure:
     sets: dict[str, tuple[list[float], list[float]]] = {}
-    for step in data.states.steps:
-        if step.index in margins:
-            label = f"{step.stance_side.value} foot standing"
-            x0, v0 = step.toe_off_state
-            sets.setdefault(label, ([], []))[0].append(x0)
-            sets[label][1].append(v0)
-    return toe_off_states_figure(data.limits_of(data.condition), sets)
+    for result in drawn:
+        step = result.step
+        label = f"{step.stance_side.value} foot standing"
+        x0, v0 = step.toe_off_state
+        sets.setdefault(label, ([], []))[0].append(x0)
+        sets[label][1].append(v0)
+    return toe_off_states_figure(data.fsr, sets)
 
 
-def _exfsr_panels(
-    data: ReportInputs, margins: dict[int, tuple[float, float]]
-) -> list[tuple[StepState, ExFSR, float, float]]:
-    from gaitfsr.measures.exfsr import extended_fsr
-
+def _exfsr_panels(drawn: Sequence[StepResult]) -> list[tuple[StepState, ExFSR, float, float]]:
     panels = []
-    for step in data.states.steps:
-        if step.index in margins:
-            ex = extended_fsr(data.limits_of(step.condition), step.gap_nd)
-            panels.append((step, ex, *margins[step.index]))
+    for r in drawn:
+        assert r.exfsr is not None and r.margin is not None  # has_margins
+        panels.append((r.step, r.exfsr, r.margin.m_lower, r.margin.m_upper))
     return panels
 
 
 def report_figures(data: ReportInputs) -> tuple[list[EmbeddedFigure], list[str]]:
     """Every report figure the data allow, embedded, in reading order; for each figure
     that cannot be drawn, a note saying why (nothing goes missing silently)."""
-    from gaitfsr.measures.exfsr import step_margin
-    from gaitfsr.report.measures_figures import exfsr_step_figure
-
     figures: list[EmbeddedFigure] = []
     notes: list[str] = []
-    rows = data.rows
-    margins = _valid_margins(rows)
-    valid = [r for r in rows if int(r["step"]) in margins]
-    if margins:
+    drawn = [r for r in data.steps if r.has_margins]
+    if drawn:
         figures.append(
             embed_figure(
-                _toe_off_figure(data, margins),
+                _toe_off_figure(data, drawn),
                 "Toe-off COM states over the FSR",
-                alt=f"{len(margins)} toe-off states over the FSR's lower and upper limits",
+                alt=f"{len(drawn)} toe-off states over the FSR's lower and upper limits",
                 caption="Each marker is the COM state at a toe-off, tested against the standing "
                 "foot's FSR for the trial's perturbation (thesis Fig. 9, §3.4).",
             )
         )
-        panels = _exfsr_panels(data, margins)
-        worst = min(panels, key=lambda p: min(p[2], p[3]))
-        step, ex, _, _ = worst
-        margin = step_margin(ex, step.time_s, step.x_nd, step.v_nd)
+        panels = _exfsr_panels(drawn)
+        worst = min(range(len(panels)), key=lambda k: min(panels[k][2], panels[k][3]))
+        step, ex, _, _ = panels[worst]
+        margin = drawn[worst].margin
+        assert margin is not None  # has_margins
         figures.append(
             embed_figure(
                 exfsr_step_figure(ex, step, margin),
@@ -414,13 +423,13 @@ def report_figures(data: ReportInputs) -> tuple[list[EmbeddedFigure], list[str]]
         figures.append(
             embed_figure(
                 step_margins_figure(
-                    [float(r["toe_off_time_s"]) for r in valid],
-                    [margins[int(r["step"])][0] for r in valid],
-                    [margins[int(r["step"])][1] for r in valid],
-                    [str(r["stance_side"]) for r in valid],
+                    [r.step.toe_off_time_s for r in drawn],
+                    [m_lower for _, _, m_lower, _ in panels],
+                    [m_upper for _, _, _, m_upper in panels],
+                    [r.step.stance_side.value for r in drawn],
                 ),
                 "M_L(n) and M_U(n) per step",
-                alt=f"M_L and M_U of {len(valid)} valid steps against their toe-off times",
+                alt=f"M_L and M_U of {len(drawn)} valid steps against their toe-off times",
                 caption="Each point is one step's minimum distance to the lower (top) or upper "
                 "(bottom) ExFSR limit; below zero the COM state left the region.",
             )
@@ -429,14 +438,14 @@ def report_figures(data: ReportInputs) -> tuple[list[EmbeddedFigure], list[str]]
         notes.append(
             "FSR figures (toe-off states, ExFSR, M_L/M_U per step): no valid step with both margins"
         )
-    with_b = [r for r in rows if r.get("valid") and _finite(r.get("b_min_m"))]
+    with_b = [r for r in data.steps if r.valid and math.isfinite(r.b_min_m)]
     if with_b:
         figures.append(
             embed_figure(
                 margin_of_stability_figure(
-                    [float(r["toe_off_time_s"]) for r in with_b],
-                    [float(r["b_min_m"]) for r in with_b],
-                    [str(r["stance_side"]) for r in with_b],
+                    [r.step.toe_off_time_s for r in with_b],
+                    [r.b_min_m for r in with_b],
+                    [r.step.stance_side.value for r in with_b],
                 ),
                 "XCOM margin of stability per step",
                 alt=f"b_min of {len(with_b)} valid steps against their toe-off times",
@@ -465,13 +474,6 @@ def report_figures(data: ReportInputs) -> tuple[list[EmbeddedFigure], list[str]]
     else:
         notes.append("perturbation spectrum: the trial has no platform markers")
     return figures, notes
-
-
-def _finite(value: object) -> bool:
-    try:
-        return math.isfinite(float(str(value)))
-    except ValueError:
-        return False
 
 
 def fsr_comparison_figure(

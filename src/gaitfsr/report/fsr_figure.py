@@ -13,20 +13,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.problem import Limit
 from gaitfsr.fsr.region import FSRResult, PointStatus
+from gaitfsr.fsr.tables import published_limits, table2
+from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.types import FloatArray
 
-FloatArray = npt.NDArray[np.float64]
 Curve = Callable[[FloatArray], FloatArray]
 
 
 def thesis_unperturbed_references() -> dict[str, tuple[Curve, Curve]]:
     """The thesis's Table 2 at f = A = 0: {label: (lower(x), upper(x))}, both kinds."""
-    from gaitfsr.fsr.tables import table2
-    from gaitfsr.model.perturbation import PerturbationKind
-
     out: dict[str, tuple[Curve, Curve]] = {}
     models = table2()
     for kind in (PerturbationKind.VERTICAL, PerturbationKind.ROTATION):
@@ -101,8 +99,6 @@ def fsr_figure(
 
 
 def _draw_published(ax: Any) -> None:
-    from gaitfsr.fsr.tables import published_limits
-
     by_source: dict[str, list[tuple[float, float]]] = {}
     for point in published_limits():
         by_source.setdefault(point.source, []).append((point.x_nd, point.v_nd))

@@ -17,8 +17,7 @@ from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
 from gaitfsr.model.indices import Joint
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 _REQUIRED = ("joint_centres_lab", "heel_toe_lab", "shoulder_lab", "com_lab")
 #: Colours: stance (right) leg, swing (left) leg, trunk, COM.

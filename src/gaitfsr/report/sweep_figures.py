@@ -20,6 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.tables import table1
 
 _KINDS = ("vertical", "rotation")
 _COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02")
@@ -47,8 +48,6 @@ def _amplitude_label(row: dict[str, str]) -> str:
 
 
 def _thesis_rows() -> dict[tuple[str, float, float], dict[str, tuple[float, float, float]]]:
-    from gaitfsr.fsr.tables import table1
-
     out: dict[tuple[str, float, float], dict[str, tuple[float, float, float]]] = {}
     for r in table1():
         key = (r.kind.value, r.frequency_hz, round(r.amplitude_si, 9))

@@ -26,9 +26,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cohort_run import CohortResult, run_cohort
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.tables import fsr_limits
 from gaitfsr.jsonio import to_json
+from gaitfsr.mocap.synthetic import (
+    PARTICIPANTS,
+    GaitPattern,
+    SyntheticSpec,
+    high_perturbation_below_g,
+    low_perturbation,
+    synthesize_c3d,
+)
+from gaitfsr.model.anthropometry import winter
+from gaitfsr.model.perturbation import NO_PERTURBATION, PerturbationKind
+from gaitfsr.pipeline.cohort import CohortResult, run_cohort
 
 #: Gait-cycle-time CV at or above which a synthetic participant is labelled "disabled".
 DISABLED_CV = 0.04
@@ -94,15 +105,6 @@ class DemoResult:
 
 def write_trials(out_dir: Path, settings: DemoSettings) -> Path:
     """Synthetic C3D trials and their manifest; returns the manifest's path."""
-    from gaitfsr.mocap.synthetic import (
-        PARTICIPANTS,
-        GaitPattern,
-        SyntheticSpec,
-        high_perturbation_below_g,
-        low_perturbation,
-        synthesize_c3d,
-    )
-
     if not 1 <= settings.n_participants <= len(PARTICIPANTS):
         raise InputError(
             f"the demo has {len(PARTICIPANTS)} synthetic participants; asked for "
@@ -141,10 +143,8 @@ def unperturbed_fsr(
     out_dir: Path, positions_nd: tuple[float, ...], n_intervals: int
 ) -> dict[str, Any]:
     """One unperturbed FSR by collocation for the thesis's body, beside Table 2's."""
+    # lazy: fsr.region loads the collocation engine, needed by this stage alone
     from gaitfsr.fsr.region import compute_fsr
-    from gaitfsr.fsr.tables import fsr_limits
-    from gaitfsr.model.anthropometry import winter
-    from gaitfsr.model.perturbation import NO_PERTURBATION, PerturbationKind
 
     folder = out_dir / "fsr"
     folder.mkdir(parents=True, exist_ok=True)
@@ -180,7 +180,7 @@ def unperturbed_fsr(
     }
 
 
-def run_demo(
+def run_synthetic_study(
     out_dir: str | Path,
     quick: bool = False,
     progress: Any | None = None,
@@ -233,8 +233,7 @@ def run_demo(
 def write_demo_report(result: DemoResult, path: Path) -> Path:
     """The demo's own page: what ran, the cohort (Fig. 12, Table 4), the unperturbed FSR
     against Table 2, and where each trial's report is. Self-contained like every report."""
-    from gaitfsr.fsr.tables import fsr_limits
-    from gaitfsr.model.perturbation import PerturbationKind
+    # lazy: matplotlib loads only when the page is written
     from gaitfsr.report.assess_figures import fsr_comparison_figure
     from gaitfsr.report.html import (
         Block,

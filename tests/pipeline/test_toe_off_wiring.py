@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-import gaitfsr.assess as assess
+import gaitfsr.pipeline.assess as assess
+import gaitfsr.pipeline.subject_fsr as subject_fsr
 from gaitfsr.cli import main
 from gaitfsr.fsr.problem import FSRFormulation
 from gaitfsr.measures.states import PerturbationCondition
@@ -49,14 +50,14 @@ def solver(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> SimpleNamespace:
             to_dict=lambda: {"points": [], "fit": {"lower": None, "upper": None}},
         )
 
-    real = assess.formulation_with_toe_off
+    real = subject_fsr.formulation_with_toe_off
 
     def applying(formulation: FSRFormulation, toe_off: ToeOffState | None) -> FSRFormulation:
         record.applied.append(toe_off)
         return real(formulation, toe_off)
 
     monkeypatch.setattr(region, "compute_fsr", fake_compute_fsr)
-    monkeypatch.setattr(assess, "formulation_with_toe_off", applying)
+    monkeypatch.setattr(subject_fsr, "formulation_with_toe_off", applying)
     monkeypatch.setenv("GAITFSR_CACHE_DIR", str(tmp_path / "cache"))
     return record
 
@@ -70,16 +71,16 @@ def _state(knee_deg: float) -> ToeOffState:
 
 def test_formulation_with_toe_off_sets_the_formulations_toe_off_state() -> None:
     base = FSRFormulation()
-    assert assess.formulation_with_toe_off(base, None) is base
+    assert subject_fsr.formulation_with_toe_off(base, None) is base
     state = _state(40.0)
-    assert assess.formulation_with_toe_off(base, state).toe_off == state
+    assert subject_fsr.formulation_with_toe_off(base, state).toe_off == state
 
 
 def test_subject_fsr_cache_misses_when_the_formulation_or_the_toe_off_state_changes(
     solver: SimpleNamespace, tmp_path: Path
 ) -> None:
     def limits(formulation: FSRFormulation | None = None, toe_off: ToeOffState | None = None):  # type: ignore[no-untyped-def]
-        return assess.subject_limits(
+        return subject_fsr.subject_limits(
             1.7, 65.0, "young-male", PerturbationCondition(), formulation, toe_off
         )
 
@@ -134,7 +135,7 @@ def test_assess_takes_a_formulation_file_for_the_subject_fsr(
 def test_cohort_pools_each_participants_trials_into_one_toe_off_state(
     solver: SimpleNamespace, shared_data: Path, tmp_path: Path
 ) -> None:
-    from gaitfsr.cohort_run import record_path, run_cohort
+    from gaitfsr.pipeline.cohort import record_path, run_cohort
 
     manifest = tmp_path / "manifest.csv"
     manifest.write_text(

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitfsr.assess import FSRChoice, FSRSpec, body_values, find_trials
 from gaitfsr.cli import main
 from gaitfsr.errors import InputError
+from gaitfsr.pipeline.assess import body_values, find_trials
+from gaitfsr.pipeline.options import FSRChoice, FSRSpec
 
 
 def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -168,9 +169,9 @@ def test_steps_csv_and_summary_from_states(tmp_path: Path) -> None:
     import csv
     import json
 
-    from gaitfsr.assess import STEP_COLUMNS, build_summary, step_rows, write_steps_csv
     from gaitfsr.cli.common import to_json
     from gaitfsr.measures.trial_measures import compute_trial_measures
+    from gaitfsr.pipeline.outputs import STEP_COLUMNS, build_summary, step_rows, write_steps_csv
 
     states = _hand_states()
     measures = compute_trial_measures(states)
@@ -220,8 +221,8 @@ def test_steps_csv_and_summary_from_states(tmp_path: Path) -> None:
 
 
 def test_variability_unavailable_reaches_summary_and_report(tmp_path: Path) -> None:
-    from gaitfsr.assess import build_summary, step_rows
     from gaitfsr.measures.trial_measures import compute_trial_measures
+    from gaitfsr.pipeline.outputs import build_summary, step_rows
     from gaitfsr.report.html import assessment_report, render_report
 
     states = _hand_states(n_steps=4, nan_step=None)  # two strides per foot: too few
@@ -257,7 +258,7 @@ def test_synthetic_trial_end_to_end(synthetic_high: tuple[Path, object], tmp_pat
     import csv
     import json
 
-    from gaitfsr.assess import assess_trial
+    from gaitfsr.pipeline.assess import assess_trial
 
     trial, truth = synthetic_high
     stages: list[str] = []
@@ -329,7 +330,7 @@ def test_demo_quick_runs_the_whole_pipeline(
 
 
 def test_condense_warnings_merges_those_differing_only_in_numbers() -> None:
-    from gaitfsr.assess import condense_warnings
+    from gaitfsr.pipeline.outputs import condense_warnings
 
     warnings = [
         "vertical frequency 3.00082 Hz is beyond the fitted range (<= 3 Hz)",
@@ -355,8 +356,8 @@ def test_subject_fsr_is_solved_once_then_cached(
     from types import SimpleNamespace
 
     import gaitfsr.fsr.region as region
-    from gaitfsr.assess import assess_trial
     from gaitfsr.fsr.problem import Limit
+    from gaitfsr.pipeline.assess import assess_trial
 
     calls: list[tuple[object, object]] = []
 
@@ -393,7 +394,7 @@ def test_subject_fsr_is_solved_once_then_cached(
 
 
 def test_the_subject_fsr_says_what_it_assumed_about_a_childs_strength() -> None:
-    from gaitfsr.assess import strength_note
+    from gaitfsr.pipeline.subject_fsr import strength_note
 
     adult = strength_note(1.75, "young-male")
     child = strength_note(1.20, "young-male")
@@ -432,8 +433,8 @@ def test_a_named_perturbation_replaces_the_detected_one(
 ) -> None:
     import csv
 
-    from gaitfsr.assess import assess_trial
     from gaitfsr.measures.states import PerturbationCondition
+    from gaitfsr.pipeline.assess import assess_trial
 
     trial, _ = synthetic_high  # the platform moves vertically at 3 Hz, 2.5 cm
     named = PerturbationCondition.parse("rotation 1Hz 5deg")

@@ -15,7 +15,7 @@ it is assessed against fits it. :func:`run_trials` runs a per-trial function ove
   others go on; a worker that dies (a crash in a file reader) fails only its own trial.
 
 The per-trial function is a module-level callable ``fn(row, trial_out_dir) -> dict`` of
-JSON-ready values (``assess.assess_for_cohort`` in the real pipeline; a fake one in the
+JSON-ready values (:func:`assess_for_cohort` in the real pipeline; a fake one in the
 tests), so the runner itself knows nothing about stability measures.
 """
 
@@ -33,10 +33,12 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from enum import Enum
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from gaitfsr.errors import GaitfsrError, InputError, Interrupted
+from gaitfsr.fsr.problem import FSRFormulation
 from gaitfsr.interrupts import ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, require_writable
 from gaitfsr.measures.cohort import (
@@ -52,7 +54,12 @@ from gaitfsr.measures.cohort import (
     spearman_table,
 )
 from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
+from gaitfsr.model.toe_off import ToeOffState
+from gaitfsr.pipeline.assess import assess_trial, measure_trials_toe_off
+from gaitfsr.pipeline.options import FSRChoice, FSRSpec, ToeOffChoice
+from gaitfsr.pipeline.subject_fsr import load_formulation_spec
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("participant", "group", "condition", "trial")
 OPTIONAL_COLUMNS: tuple[str, ...] = ("height_m", "mass_kg", "perturbation")
@@ -607,7 +614,7 @@ def run_cohort(
 ) -> CohortResult:
     """``gaitfsr cohort``: validate the manifest, assess every trial, write the tables.
 
-    ``fn`` defaults to :func:`gaitfsr.assess.assess_for_cohort` with the given ``fsr``.
+    ``fn`` defaults to :func:`assess_for_cohort` with the given ``fsr``.
     With ``fsr="subject"``: ``formulation`` (a formulation file) holds the modelling
     choices, and ``toe_off="measured"`` measures each participant's toe-off state once,
     pooled over all of that participant's trials (``default``: the formulation's box).
@@ -645,6 +652,38 @@ def run_cohort(
     return CohortResult(run, files, tuple(notes))
 
 
+def assess_for_cohort(
+    row: ManifestRow,
+    trial_dir: Path,
+    fsr: FSRSpec,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffChoice = ToeOffChoice.MEASURED,
+    toe_off_states: Mapping[str, ToeOffState | None] | None = None,
+) -> dict[str, Any]:
+    """The cohort runner's per-trial function: assess into ``trial_dir``, return scalars.
+
+    Module-level (picklable) so worker processes can run it; the returned values are the
+    summary's flat ``cohort_values`` (one column each in cohort.csv). ``toe_off_states``:
+    each participant's pooled toe-off state (None: the default box), used when ``toe_off``
+    is ``measured``; a participant not in it is measured from this trial alone.
+    """
+    choice: ToeOffChoice | ToeOffState = toe_off
+    if toe_off is ToeOffChoice.MEASURED and toe_off_states and row.participant in toe_off_states:
+        pooled = toe_off_states[row.participant]
+        choice = pooled if pooled is not None else ToeOffChoice.DEFAULT
+    result = assess_trial(
+        row.trial,
+        height_m=row.height_m,
+        mass_kg=row.mass_kg,
+        fsr=fsr,
+        out_dir=trial_dir,
+        formulation=formulation if fsr.choice is FSRChoice.SUBJECT else None,
+        toe_off=choice,
+        perturbation=row.perturbation,
+    )
+    return dict(result.summary.get("cohort_values", {}))
+
+
 def _assess_function(
     rows: Sequence[ManifestRow],
     fsr: str,
@@ -654,18 +693,6 @@ def _assess_function(
 ) -> tuple[TrialFunction, Settings]:
     """The real pipeline's per-trial function and the settings its records depend on;
     ``notes`` gets the toe-off measurement's warnings."""
-    from functools import partial
-
-    from gaitfsr.assess import (
-        FSRChoice,
-        FSRSpec,
-        ToeOffChoice,
-        assess_for_cohort,
-        load_formulation_spec,
-        measure_trials_toe_off,
-    )
-    from gaitfsr.mocap.c3d import read_trial
-
     spec = FSRSpec.parse(fsr)
     choice = ToeOffChoice.parse(toe_off)
     subject = spec.choice is FSRChoice.SUBJECT
@@ -730,6 +757,7 @@ def participant_records(run: CohortRun) -> list[ParticipantRecord]:
 
 def write_cohort_figure(records: Sequence[ParticipantRecord], path: Path) -> Path:
     """Fig. 12-style panels of every trial's measures (``report/measures_figures.py``)."""
+    # lazy: matplotlib loads only when the figure is drawn
     from gaitfsr.report.measures_figures import cohort_figure
 
     cohort_figure(records).savefig(path, dpi=100)

@@ -11,14 +11,8 @@ from typing import Any
 
 import pytest
 
-from gaitfsr.cohort_run import (
-    ManifestRow,
-    TrialStatus,
-    read_manifest,
-    record_path,
-    run_trials,
-)
 from gaitfsr.errors import InputError
+from gaitfsr.pipeline.cohort import ManifestRow, TrialStatus, read_manifest, record_path, run_trials
 
 HEADER = "participant,group,condition,trial,height_m,mass_kg\n"
 
@@ -257,7 +251,7 @@ class _PoolThatBreaksOnSecondSubmit:
 def test_a_pool_broken_at_submission_loses_no_trial(
     study: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import gaitfsr.cohort_run as cohort_run
+    import gaitfsr.pipeline.cohort as cohort_run
 
     monkeypatch.setattr(cohort_run, "ProcessPoolExecutor", _PoolThatBreaksOnSecondSubmit)
     rows = [r for r in read_manifest(study) if r.participant != "bad"]
@@ -275,7 +269,7 @@ def test_workers_must_be_positive(study: Path, tmp_path: Path) -> None:
 def test_run_cohort_writes_a_row_per_trial(study: Path, tmp_path: Path) -> None:
     import csv
 
-    from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.pipeline.cohort import run_cohort
 
     starts: list[int] = []
     result = run_cohort(study, tmp_path / "out", workers=2, fn=fake_assess, on_start=starts.append)
@@ -310,7 +304,7 @@ def fake_measures(row: ManifestRow, trial_dir: Path) -> dict[str, Any]:
 def test_correlations_in_table4_layout(tmp_path: Path) -> None:
     import csv
 
-    from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.pipeline.cohort import run_cohort
 
     names = [f"p{k}_{c}.c3d" for k in range(1, 5) for c in ("low", "high")]
     _write_trials(tmp_path / "study", names)
@@ -365,7 +359,7 @@ def fake_named(row: ManifestRow, trial_dir: Path) -> dict[str, Any]:
 def test_a_study_with_its_own_groups_and_conditions(tmp_path: Path) -> None:
     import csv
 
-    from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.pipeline.cohort import run_cohort
 
     conditions = {"level": "none", "slip": "vertical 3Hz 2cm", "lateral 2 cm": ""}
     names = [f"p{k}_{i}.c3d" for k in range(1, 5) for i in range(len(conditions))]
@@ -403,7 +397,7 @@ def test_a_study_with_its_own_groups_and_conditions(tmp_path: Path) -> None:
 def test_the_thesis_labels_keep_table4s_order_in_any_spelling(tmp_path: Path) -> None:
     import csv
 
-    from gaitfsr.cohort_run import run_cohort
+    from gaitfsr.pipeline.cohort import run_cohort
 
     names = [f"p{k}_{c}.c3d" for k in range(1, 5) for c in ("Hp", "Lp")]
     _write_trials(tmp_path / "study", names)

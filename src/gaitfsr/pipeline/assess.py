@@ -1,0 +1,528 @@
+"""``gaitfsr assess``: one recorded trial to steps.csv, summary.json and report.html.
+
+Pipeline (thesis §3.4, §4.3-4.4):
+
+1. read the trial (C3D or TRC, :func:`gaitfsr.mocap.c3d.read_trial`); height and mass
+   come from the file's metadata, overridden by the caller's values; without either the
+   trial is refused with an :class:`InputError` asking for them;
+2. per-step COM states relative to the BOS (``mocap/steps.py``), each step with its
+   perturbation condition (``mocap/platform.py``) and validity;
+3. the FSR each step is tested against (:class:`FSRSpec`): the thesis's Table 2 model for
+   the detected condition (its generic 1.8 m / 80 kg body), the subject's own FSR solved
+   by collocation (its swings starting from the toe-off state measured in the trial,
+   :class:`ToeOffChoice`, under the chosen formulation), or precomputed limits from a
+   folder;
+4. all measures (``measures/trial_measures.py``): Table 3 aggregates, b_min,avg,
+   variability (or unavailable with the reason), FSR inclusion at toe-off;
+5. the three output files, written only into ``out_dir``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+from warnings import catch_warnings, simplefilter
+
+import numpy as np
+
+from gaitfsr.errors import InputError, InputWarning
+from gaitfsr.fsr.limits import FSRLimits
+from gaitfsr.fsr.problem import FSRFormulation
+from gaitfsr.fsr.tables import TABLE2_SOURCE
+from gaitfsr.jsonio import require_writable, to_json
+from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr
+from gaitfsr.measures.states import PerturbationCondition, StepStates
+from gaitfsr.measures.trial_measures import (
+    TrialMeasures,
+    compute_trial_measures,
+    limits_for_condition,
+)
+from gaitfsr.mocap.c3d import read_trial
+from gaitfsr.mocap.events import EventMethod, detect_events, platform_cluster, sagittal_axes
+from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES, MarkerSet, load_markerset, pick
+from gaitfsr.mocap.platform import characterize, platform_motion
+from gaitfsr.mocap.steps import step_states
+from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
+from gaitfsr.mocap.trial import Event, Trial
+from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
+from gaitfsr.model.toe_off import ToeOffState
+from gaitfsr.pipeline.options import FSRChoice, FSRSpec, ToeOffChoice
+from gaitfsr.pipeline.outputs import (
+    OUTPUT_FILES,
+    build_summary,
+    condition_counts,
+    step_rows,
+    write_steps_csv,
+)
+from gaitfsr.pipeline.subject_fsr import load_formulation_spec, subject_limits
+from gaitfsr.report.assess_figures import ReportInputs, StepResult, report_figures
+from gaitfsr.report.html import assessment_report, write_report
+from gaitfsr.types import FloatArray
+
+#: File types ``assess`` reads (lower-case suffixes).
+TRIAL_SUFFIXES: tuple[str, ...] = (".c3d", ".trc")
+
+
+def measure_trials_toe_off(
+    trials: Sequence[Trial], events: Sequence[Sequence[Event] | None] | None = None
+) -> tuple[ToeOffState | None, list[str]]:
+    """One participant's toe-off state over ``trials`` and the warnings it gave (why the
+    default box is kept, trials left out); never raises for a trial it cannot measure."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ToeOffWarning)
+        try:
+            state = measure_toe_off_state(trials, events=events)
+        except InputError as exc:
+            names = ", ".join(Path(t.path).name for t in trials)
+            return None, [
+                f"toe-off state not measured in {names} ({exc}); the formulation's default "
+                "toe-off box is kept"
+            ]
+    notes = [str(w.message) for w in caught if issubclass(w.category, ToeOffWarning)]
+    return state, notes
+
+
+def measure_files_toe_off(paths: Sequence[str | Path]) -> tuple[ToeOffState | None, list[str]]:
+    """:func:`measure_trials_toe_off` over trial files (or folders of them), read as
+    ``assess`` reads them (``gaitfsr fsr compute --toe-off-from``)."""
+    files = [f for p in paths for f in find_trials(p)]
+    return measure_trials_toe_off([read_trial(f) for f in files])
+
+
+def find_trials(path: str | Path) -> tuple[Path, ...]:
+    """The trial files at ``path``: the file itself, or a folder's C3D/TRC files (sorted).
+
+    A missing path, a file of another type or a folder without trials is an
+    :class:`InputError` saying what was looked for.
+    """
+    target = Path(path).expanduser()
+    if not target.exists():
+        raise InputError(f"trial {target}: no such file or folder; check the path")
+    allowed = ", ".join(TRIAL_SUFFIXES)
+    if target.is_dir():
+        trials = sorted(
+            p for p in target.iterdir() if p.is_file() and p.suffix.lower() in TRIAL_SUFFIXES
+        )
+        if not trials:
+            raise InputError(
+                f"folder {target} holds no trials (no {allowed} files); give a trial file "
+                "or a folder that contains some"
+            )
+        return tuple(trials)
+    if target.suffix.lower() not in TRIAL_SUFFIXES:
+        raise InputError(f"trial {target}: unsupported file type {target.suffix!r}; use {allowed}")
+    return (target,)
+
+
+def body_values(
+    path: Path,
+    file_height_m: float | None,
+    file_mass_kg: float | None,
+    height_m: float | None,
+    mass_kg: float | None,
+) -> tuple[float, float, str]:
+    """Height and mass to use (flags override the file), with where they came from.
+
+    Missing both in the flags and in the file: :class:`InputError` asking for them.
+    """
+    height = height_m if height_m is not None else file_height_m
+    mass = mass_kg if mass_kg is not None else file_mass_kg
+    missing = []
+    if height is None:
+        missing.append(("height", "--height M"))
+    if mass is None:
+        missing.append(("mass", "--mass KG"))
+    if missing:
+        raise InputError(
+            f"{path.name}: the file carries no subject {' or '.join(n for n, _ in missing)}; "
+            f"give {' and '.join(f for _, f in missing)} (height in metres, mass in kg)"
+        )
+    assert height is not None and mass is not None
+    h = require_plausible_height(height, "height (m)")
+    m = require_plausible_mass(mass, "mass (kg)")
+    sources = []
+    sources.append("height from " + ("--height" if height_m is not None else "file"))
+    sources.append("mass from " + ("--mass" if mass_kg is not None else "file"))
+    return h, m, ", ".join(sources)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class AssessmentResult:
+    """One trial's assessment: the summary (as written to summary.json) and the files.
+
+    ``summary`` holds JSON-ready values only (see ``docs/guide-assess.md`` for its keys);
+    ``files`` maps ``steps``/``summary``/``report`` to the written paths (empty when no
+    ``out_dir`` was given); ``replaced`` lists those that existed before and were
+    overwritten (reruns rewrite their outputs; the command says which it replaced).
+    """
+
+    trial_path: Path
+    summary: Mapping[str, Any]
+    files: Mapping[str, Path] = field(default_factory=dict)
+    replaced: tuple[Path, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.summary, "files": {k: str(v) for k, v in self.files.items()}}
+
+    def text_summary(self) -> str:
+        """A few lines for the terminal: the headline numbers and where the report is."""
+        lines = [f"{self.trial_path.name}:"]
+        for label, value in self.summary.get("headline", {}).items():
+            lines.append(f"  {label}: {value}")
+        for warning in self.summary.get("warnings", []):
+            lines.append(f"  warning: {warning}")
+        if "report" in self.files:
+            lines.append(f"  report: {self.files['report']}")
+        return "\n".join(lines)
+
+
+def _read(path: Path, height_m: float | None, mass_kg: float | None) -> tuple[Trial, str]:
+    """Read the trial, then apply the flags over the file's subject metadata."""
+    with catch_warnings():  # the reader's notes reach the summary's warnings instead
+        simplefilter("ignore", InputWarning)
+        trial = read_trial(path)
+    height, mass, source = body_values(
+        path, trial.subject.height_m, trial.subject.mass_kg, height_m, mass_kg
+    )
+    if (height, mass) != (trial.subject.height_m, trial.subject.mass_kg):
+        trial = replace(trial, subject=replace(trial.subject, height_m=height, mass_kg=mass))
+    empty = [name for name, xyz in trial.markers.items() if not np.isfinite(xyz).any()]
+    if empty:
+        # a label with no sample at all is as good as absent: dropping it lets the pipeline
+        # fall back to the markers that exist (e.g. pelvis markers for an empty SACR)
+        kept = {k: v for k, v in trial.markers.items() if k not in empty}
+        trial = replace(trial, markers=kept)
+        source += f"; {len(empty)} labels without any sample ignored ({', '.join(empty[:6])}"
+        source += ", ...)" if len(empty) > 6 else ")"
+    return trial, source
+
+
+def relabel(trial: Trial, markers: MarkerSet) -> Trial:
+    """The trial with a user marker set's labels renamed to its base preset's names.
+
+    The per-step pipeline recognizes the presets' labels (``mocap/markersets.py``); a user
+    mapping (``--markers FILE.toml``) says which of the file's labels play those roles,
+    so each found label is copied under the preset's first name for its role. Labels
+    that are absent are left for the pipeline to report by role.
+    """
+    base = THESIS_PLATES if markers.toe_point.value == "calibrated" else PLUG_IN_GAIT
+    renamed = dict(trial.markers)
+
+    def copy(names: tuple[str, ...], target: tuple[str, ...]) -> None:
+        found = pick(trial, names, "", required=False)
+        if found is not None and target:
+            renamed[target[0]] = trial.markers[found]
+
+    for side in ("left", "right"):
+        mine, theirs = markers.foot(side), base.foot(side)
+        copy(mine.heel, theirs.heel)
+        copy(mine.toe, theirs.toe)
+        copy(mine.toe_calibration_marker, theirs.toe_calibration_marker)
+        for ours, target in zip(mine.cluster, theirs.cluster, strict=False):
+            copy((ours,), (target,))
+    for groups, targets in ((markers.sacrum, base.sacrum), (markers.pelvis, base.pelvis)):
+        for ours_alts, target_alts in zip(groups, targets, strict=False):
+            copy(ours_alts, target_alts)
+    platform_targets = THESIS_PLATES.platform
+    for ours, target in zip(markers.platform, platform_targets, strict=False):
+        copy((ours,), (target,))
+    return replace(trial, markers=renamed)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PlatformRecord:
+    """The platform's motion (when it has markers) and the whole trial's condition."""
+
+    condition: PerturbationCondition
+    time_s: FloatArray | None = None
+    vertical_m: FloatArray | None = None
+    pitch_rad: FloatArray | None = None
+    note: str = ""
+
+
+def _has_gait_events(trial: Trial) -> bool:
+    """Whether the file's events include heel strikes and toe-offs of both feet."""
+    kinds = {(e.side, e.event) for e in trial.events}
+    return all(
+        (side, ev) in kinds for side in ("left", "right") for ev in ("heel_strike", "toe_off")
+    )
+
+
+def trial_events(trial: Trial, method: EventMethod, warnings: list[str]) -> tuple[Event, ...]:
+    """The trial's heel strikes and toe-offs by ``method``; when detection is impossible
+    (e.g. a marker it needs is missing) but the file carries its own heel-strike and
+    toe-off events of both feet, those, with a warning appended to ``warnings``."""
+    try:
+        return detect_events(trial, method)
+    except InputError as exc:
+        if not _has_gait_events(trial):
+            raise InputError(f"{Path(trial.path).name}: {exc}") from exc
+        warnings.append(
+            f"{method.value} event detection failed ({exc}); the file's own events were used"
+        )
+        return tuple(trial.events)
+
+
+def platform_record(trial: Trial) -> PlatformRecord:
+    """Whole-trial perturbation from the platform markers (``mocap/platform.py``)."""
+    cluster = platform_cluster(trial)
+    if cluster is None:
+        return PlatformRecord(
+            PerturbationCondition(),
+            note="no platform markers: the trial is assessed as unperturbed walking",
+        )
+    axes = sagittal_axes(trial)
+    motion = platform_motion(trial.time_s, cluster, axes.forward, axes.up)
+    return PlatformRecord(characterize(motion), motion.time_s, motion.vertical_m, motion.pitch_rad)
+
+
+def limits_resolver(
+    spec: FSRSpec,
+    trial: Trial,
+    platform: PlatformRecord,
+    strength: str,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffState | None = None,
+) -> tuple[Callable[[PerturbationCondition], FSRLimits], str]:
+    """The FSR of a step's condition for the chosen source, and the source's name.
+
+    ``thesis``: Table 2's model at each step's condition; a folder: the sweep results in
+    it (``fsr/computed_source.py``) at each step's condition; ``subject``: the subject's
+    own FSR at the whole trial's condition (one collocation solve, cached), under
+    ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
+    own toe-off box).
+    """
+    if spec.choice is FSRChoice.SUBJECT:
+        height, mass = trial.subject.height_m, trial.subject.mass_kg
+        assert height is not None and mass is not None  # resolved by _read
+        fixed = subject_limits(height, mass, strength, platform.condition, formulation, toe_off)
+        return (lambda _condition: fixed), fixed.source
+    source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
+    cache: dict[PerturbationCondition, FSRLimits] = {}
+
+    def resolve(condition: PerturbationCondition) -> FSRLimits:
+        if condition not in cache:
+            cache[condition] = limits_for_condition(condition, source)
+        return cache[condition]
+
+    return resolve, source
+
+
+def steps_toe_offs(states: StepStates) -> tuple[Event, ...]:
+    """The toe-offs that start the steps (the swing foot's, glossary), as events."""
+    return tuple(
+        Event(
+            "left" if step.stance_side.value == "right" else "right",
+            "toe_off",
+            step.toe_off_time_s,
+            "step",
+        )
+        for step in states.steps
+    )
+
+
+def assess_trial(
+    path: str | Path,
+    height_m: float | None = None,
+    mass_kg: float | None = None,
+    markers: str | Path | None = None,
+    fsr: str | Path | FSRSpec = "thesis",
+    out_dir: str | Path | None = None,
+    events: EventMethod | str = EventMethod.AUTO,
+    strength: str = "young-male",
+    progress: Callable[[str], None] | None = None,
+    formulation: str | Path | FSRFormulation | None = None,
+    toe_off: str | ToeOffChoice | ToeOffState = ToeOffChoice.MEASURED,
+    perturbation: PerturbationCondition | None = None,
+) -> AssessmentResult:
+    """Assess one trial (see the module docstring); write the outputs when ``out_dir``.
+
+    ``perturbation``: the trial's condition as the study names it (a cohort manifest's
+    ``perturbation`` column); it replaces the one detected from platform markers for every
+    step and the FSR source, and a platform that disagrees in kind is a warning.
+
+    ``events``: how heel strikes and toe-offs are found (``mocap/events.py``; ``auto``
+    uses force plates where they saw the event, kinematics elsewhere). ``strength``: the
+    joint-strength profile of ``--fsr subject`` (Anderson et al. 2007 groups; the thesis's
+    generic body is young-male). ``formulation`` (``--fsr subject`` only): a formulation
+    file or an ``FSRFormulation``, default ``FSRFormulation()``. ``toe_off`` (``--fsr
+    subject`` only): ``measured`` (at the toe-offs that start this trial's steps),
+    ``default`` (the formulation's own box), or a :class:`ToeOffState` measured elsewhere
+    (the cohort's per-participant state). ``progress`` is called with the name of each
+    stage as it starts.
+    Raises :class:`InputError` for a bad path, missing height/mass, unknown markers or
+    FSR folder; :class:`ComputationError` when a computation cannot be done.
+    """
+
+    def stage(name: str) -> None:
+        if progress is not None:
+            progress(name)
+
+    trials = find_trials(path)
+    if Path(path).is_dir():
+        raise InputError(
+            f"{path} is a folder of {len(trials)} trials; assess_trial takes one trial file "
+            "(the `gaitfsr assess` command takes folders)"
+        )
+    trial_path = trials[0]
+    spec = FSRSpec.parse(fsr)
+    method = EventMethod.parse(events)
+    toe_off_choice = toe_off if isinstance(toe_off, ToeOffState) else ToeOffChoice.parse(toe_off)
+    if formulation is not None and spec.choice is not FSRChoice.SUBJECT:
+        raise InputError(
+            f"--formulation applies to the subject's own FSR (--fsr subject); --fsr "
+            f"{spec.label} uses precomputed limits"
+        )
+    form = load_formulation_spec(formulation) if spec.choice is FSRChoice.SUBJECT else None
+    mset = load_markerset(markers) if markers is not None else None
+    target = Path(out_dir) if out_dir is not None else None
+    if target is not None:
+        require_writable(target, "--out", folder=True)
+
+    stage("read")
+    trial, body_source = _read(trial_path, height_m, mass_kg)
+    if mset is not None:
+        trial = relabel(trial, mset)
+    stage("steps")
+    foot_length = mset.foot_length_m if mset is not None else None
+    warnings: list[str] = list(trial.notes)  # what the reader believed, and why
+    evs = trial_events(trial, method, warnings)
+    try:
+        states = step_states(
+            trial, events=evs, height_m=trial.subject.height_m, foot_length_m=foot_length
+        )
+    except InputError as exc:
+        raise InputError(f"{trial_path.name}: {exc}") from exc
+    platform = platform_record(trial)
+    detected = platform.condition
+    if perturbation is not None:
+        states = replace(
+            states, steps=tuple(replace(st, condition=perturbation) for st in states.steps)
+        )
+        if platform.time_s is not None and detected.kind is not perturbation.kind:
+            warnings.append(
+                f"the platform markers show a {detected.kind.value} perturbation, the "
+                f"study names {perturbation.kind.value}: the named one was used"
+            )
+        platform = replace(platform, condition=perturbation, note="")
+    stage("measures")
+    state: ToeOffState | None = None
+    if spec.choice is FSRChoice.SUBJECT:
+        if isinstance(toe_off_choice, ToeOffState):
+            state = toe_off_choice
+        elif toe_off_choice is ToeOffChoice.MEASURED:
+            state, notes = measure_trials_toe_off([trial], events=[steps_toe_offs(states)])
+            warnings.extend(notes)
+    limits_of, source_name = limits_resolver(spec, trial, platform, strength, form, state)
+    measures = compute_trial_measures(states, limits=limits_of)
+    measures = replace(measures, fsr_source=source_name)
+    if platform.note:
+        warnings.append(platform.note)
+    subject = {
+        "height_m": trial.subject.height_m,
+        "mass_kg": trial.subject.mass_kg,
+        "leg_length_m": states.leg_length_m,
+        "source": body_source,
+        "markers": mset.name if mset is not None else "detected preset",
+    }
+    if perturbation is not None:
+        how = "named by the study (cohort manifest column 'perturbation')"
+    elif platform.time_s is not None:
+        how = "platform markers, dominant sinusoid (mocap/platform.py)"
+    else:
+        how = "none: no platform markers"
+    found = {
+        **platform.condition.to_dict(),
+        "method": how,
+        "per_step": condition_counts(states),
+    }
+    if perturbation is not None and platform.time_s is not None:
+        found["detected"] = detected.to_dict()
+    summary = build_summary(trial_path, subject, states, measures, spec, found, warnings)
+    if spec.choice is FSRChoice.SUBJECT:
+        summary["fsr_source"]["toe_off"] = (
+            state.to_dict()
+            if state is not None
+            else {"source": "the formulation's default toe-off box"}
+        )
+    rows = step_rows(states, measures)
+    files: dict[str, Path] = {}
+    replaced: tuple[Path, ...] = ()
+    if target is not None:
+        stage("report")
+        replaced = tuple(target / n for n in OUTPUT_FILES if (target / n).exists())
+        target.mkdir(parents=True, exist_ok=True)
+        files["steps"] = write_steps_csv(rows, target / "steps.csv")
+        files["summary"] = target / "summary.json"
+        files["summary"].write_text(to_json(summary) + "\n", encoding="utf-8")
+        files["report"] = write_assessment_report(
+            target / "report.html",
+            summary,
+            rows,
+            step_results(states, measures, limits_of),
+            limits_of(platform.condition),
+            platform,
+        )
+    return AssessmentResult(trial_path, summary, files, replaced)
+
+
+def step_results(
+    states: StepStates,
+    measures: TrialMeasures,
+    limits_of: Callable[[PerturbationCondition], FSRLimits],
+) -> tuple[StepResult, ...]:
+    """Each step with what the measures found, typed, for the report: the ExFSR it was
+    measured in (standing foot's FSR at its condition, Eq. 4.3's shift by its gap), its
+    M_L(n)/M_U(n) with their times and its b_min, all as ``measures`` computed them."""
+    excluded = {e.index for e in measures.excluded}
+    ex, xc = measures.exfsr, measures.xcom
+    ex_at = {i: k for k, i in enumerate(ex.step_index)} if ex is not None else {}
+    xc_at = {i: k for k, i in enumerate(xc.step_index)} if xc is not None else {}
+    out = []
+    for step in states.steps:
+        exfsr: ExFSR | None = None
+        margin: StepMargin | None = None
+        if ex is not None and step.index in ex_at:
+            k = ex_at[step.index]
+            exfsr = extended_fsr(limits_of(step.condition), step.gap_nd)
+            margin = StepMargin(
+                float(ex.m_lower[k]),
+                float(ex.m_upper[k]),
+                float(ex.t_lower_s[k]),
+                float(ex.t_upper_s[k]),
+            )
+        b_min = (
+            float(xc.b_min_m[xc_at[step.index]])
+            if xc is not None and step.index in xc_at
+            else math.nan
+        )
+        out.append(StepResult(step, step.index not in excluded, exfsr, margin, b_min))
+    return tuple(out)
+
+
+def write_assessment_report(
+    path: Path,
+    summary: Mapping[str, Any],
+    rows: Sequence[Mapping[str, Any]],
+    results: Sequence[StepResult],
+    fsr: FSRLimits,
+    platform: PlatformRecord,
+) -> Path:
+    """report.html with every figure the data allow; a figure that cannot be drawn is
+    replaced by a note saying why (never silently missing). ``rows``: steps.csv's rows
+    (the report's step table); ``fsr``: the FSR of the trial's condition."""
+    figures, notes = report_figures(
+        ReportInputs(
+            results,
+            fsr,
+            platform.condition,
+            platform.time_s,
+            platform.vertical_m,
+            platform.pitch_rad,
+        )
+    )
+    return write_report(assessment_report(summary, rows, figures, notes), path)

@@ -1,0 +1,184 @@
+"""The subject's own FSR (``--fsr subject``): collocation, fitted by Eq. 3.5, cached.
+
+A cached result lives in ``$GAITFSR_CACHE_DIR`` (default ``~/.cache/gaitfsr/subject-fsr``)
+under the hash of :func:`subject_fsr_key`: the version, the body, the perturbation, every
+modelling choice of the formulation and the toe-off state the swings start from.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitfsr.errors import ComputationError
+from gaitfsr.fsr.fit import fit_region_limit
+from gaitfsr.fsr.formulation_file import load_formulation
+from gaitfsr.fsr.limits import FSRLimits, PolynomialLimit
+from gaitfsr.fsr.problem import FSRFormulation, Limit
+from gaitfsr.jsonio import atomic_write_text, to_json
+from gaitfsr.measures.states import PerturbationCondition
+from gaitfsr.model.anthropometry import winter
+from gaitfsr.model.perturbation import (
+    NO_PERTURBATION,
+    Axis,
+    Perturbation,
+    Sinusoid,
+    sum_of_sinusoids,
+)
+from gaitfsr.model.toe_off import ToeOffState
+
+
+def load_formulation_spec(spec: str | Path | FSRFormulation | None) -> FSRFormulation:
+    """A formulation file's choices (``fsr/formulation_file.py``), the formulation given,
+    or the default one."""
+    if spec is None:
+        return FSRFormulation()
+    if isinstance(spec, FSRFormulation):
+        return spec
+    return load_formulation(spec)
+
+
+def formulation_with_toe_off(
+    formulation: FSRFormulation, toe_off: ToeOffState | None
+) -> FSRFormulation:
+    """``formulation`` with its swings starting from ``toe_off`` (unchanged when None)."""
+    return formulation if toe_off is None else formulation.with_(toe_off=toe_off)
+
+
+#: Where ``--fsr subject`` keeps the FSRs it computed (override: $GAITFSR_CACHE_DIR).
+CACHE_ENV = "GAITFSR_CACHE_DIR"
+
+
+#: Bump when what a cached subject FSR means changes (grid, solver, fit, key layout).
+SUBJECT_FSR_VERSION = "subject-fsr-3"
+
+
+def _cache_dir() -> Path:
+    configured = os.environ.get(CACHE_ENV)
+    return Path(configured) if configured else Path.home() / ".cache" / "gaitfsr" / "subject-fsr"
+
+
+def _perturbation_of(condition: PerturbationCondition) -> Perturbation:
+    """The sinusoidal BOS motion of a detected condition (zero phase, as in Table 1)."""
+    parts = []
+    if condition.amplitude_m > 0 and condition.frequency_hz > 0:
+        parts.append(Sinusoid(Axis.VERTICAL, condition.amplitude_m, condition.frequency_hz))
+    if condition.amplitude_rad > 0 and condition.frequency_hz > 0:
+        parts.append(Sinusoid(Axis.PITCH, condition.amplitude_rad, condition.frequency_hz))
+    return sum_of_sinusoids(parts) if parts else NO_PERTURBATION
+
+
+def subject_fsr_key(
+    body: dict[str, Any],
+    perturbation: Perturbation,
+    formulation: FSRFormulation,
+    toe_off: ToeOffState | None,
+) -> dict[str, Any]:
+    """What a cached subject FSR depends on: version, body, perturbation, every
+    modelling choice of the formulation, and the toe-off state its swings start from."""
+    return {
+        "version": SUBJECT_FSR_VERSION,
+        "body": body,
+        "perturbation": perturbation.to_dict(),
+        "formulation": formulation.to_dict(),
+        "toe_off": None if toe_off is None else toe_off.to_dict(),
+    }
+
+
+def subject_limits(
+    height_m: float,
+    mass_kg: float,
+    strength: str,
+    condition: PerturbationCondition,
+    formulation: FSRFormulation | None = None,
+    toe_off: ToeOffState | None = None,
+) -> FSRLimits:
+    """The subject's own FSR (``--fsr subject``): collocation, fitted by Eq. 3.5, cached.
+
+    The body is Winter's table scaled to the subject's height and mass with the given
+    strength profile; the perturbation is the whole trial's detected condition (one FSR
+    for every step); ``formulation`` (default: ``FSRFormulation()``) holds the modelling
+    choices, and ``toe_off`` (a measured :class:`ToeOffState`) replaces its toe-off box;
+    None keeps the formulation's own, and the result's warnings say so. A cached result
+    is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
+    toe-off state) is unchanged.
+    """
+    body = winter(height_m, mass_kg, strength)
+    perturbation = _perturbation_of(condition)
+    effective = formulation_with_toe_off(load_formulation_spec(formulation), toe_off)
+    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off)
+    key = hashlib.sha256(to_json(key_data).encode()).hexdigest()[:20]
+    path = _cache_dir() / f"{key}.json"
+    cached: dict[str, Any] | None = None
+    if path.is_file():
+        try:
+            cached = json.loads(path.read_text(encoding="utf-8"))
+        except ValueError:
+            cached = None
+    if cached is None:
+        # lazy: only --fsr subject solves, and fsr.region loads the collocation engine
+        from gaitfsr.fsr import region
+
+        result = region.compute_fsr(body, perturbation, formulation=effective)
+        solved = {lim.value: result.solved(lim) for lim in (Limit.LOWER, Limit.UPPER)}
+        missing = [name for name, (x, _) in solved.items() if x.size < 3]
+        if missing:
+            raise ComputationError(
+                f"the subject's FSR could not be fitted: too few boundary points solved for "
+                f"the {' and '.join(missing)} limit ({result.n_solved} of "
+                f"{len(result.points)} points solved); use --fsr thesis"
+            )
+        # the points, not their fits, are kept: a change of the fit needs no new solves
+        cached = {
+            **key_data,
+            "points": {
+                name: [[float(a), float(b)] for a, b in zip(x, v, strict=True)]
+                for name, (x, v) in solved.items()
+            },
+            "n_solved": result.n_solved,
+            "n_points": len(result.points),
+        }
+        atomic_write_text(path, to_json(cached))
+    source = f"subject FSR (collocation, {height_m:g} m, {mass_kg:g} kg, {strength}; {path})"
+    lo, up = (
+        fit_region_limit(lim, *np.asarray(cached["points"][lim.value], dtype=float).T).coefficients
+        for lim in (Limit.LOWER, Limit.UPPER)
+    )
+    lower = PolynomialLimit(lo[0], lo[1], lo[2], source=source)
+    upper = PolynomialLimit(up[0], up[1], up[2], source=source)
+    note = (
+        "subject FSR: the formulation's default toe-off box, not a measured toe-off state"
+        if toe_off is None
+        else f"subject FSR: toe-off state {toe_off.source}"
+    )
+    return FSRLimits(
+        lower,
+        upper,
+        source,
+        {"kind": condition.kind.value, "frequency_hz": condition.frequency_hz},
+        (note, strength_note(height_m, strength)),
+    )
+
+
+#: Below this height a walker is most likely a child (Anderson et al. 2007 tested adults).
+ADULT_HEIGHT_MIN_M = 1.5
+
+
+def strength_note(height_m: float, strength: str) -> str:
+    """What the subject FSR assumed about joint strength, said in its warnings."""
+    text = (
+        f"subject FSR: joint strength is Anderson et al. (2007)'s {strength} profile, "
+        "scaled by body weight x height"
+    )
+    if height_m < ADULT_HEIGHT_MIN_M:
+        text += (
+            f"; at {height_m:g} m this is most likely a child, and Anderson et al. measured "
+            "adults (18 years and over): a child's strength is assumed, not measured, so its "
+            "FSR is as uncertain as that assumption"
+        )
+    return text
