@@ -5,7 +5,7 @@ What is compared (contact off, so both engines integrate the same equations):
 - ours: :class:`gaitfsr.model.simulate.BatchSimulator`, classical RK4, dt = 1 ms,
   ``N_RUNS`` runs advanced by one compiled C call per step (CasADi ``map``, serial: one
   thread), Python loop over steps included;
-- MuJoCo: the same body (``model/mujoco_oracle.py``), ``integrator="RK4"``, dt = 1 ms,
+- MuJoCo: the same body (``tests/model/mujoco_oracle.py``), ``integrator="RK4"``, dt = 1 ms,
   ``mujoco.rollout`` over ``N_MUJOCO_RUNS`` initial states (native loop, one thread).
 
 Figure: model-steps per second per core (one RK4 step of one run = one model-step).
@@ -14,15 +14,20 @@ Figure: model-steps per second per core (one RK4 step of one run = one model-ste
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from benchmarks.common import Result, best_of
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.dynamics import SwingModel
-from gaitfsr.model.mujoco_oracle import MujocoBody
 from gaitfsr.model.perturbation import NO_PERTURBATION
 from gaitfsr.model.simulate import BatchSimulator
+
+# the MuJoCo oracle is test code (an independent reference, not shipped in the wheel)
+sys.path.insert(0, str(Path(__file__).parents[1] / "tests" / "model"))
+from mujoco_oracle import MujocoBody
 
 DT_S = 1e-3
 N_RUNS = 1000

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_oracle import MujocoBody, from_hinges, to_hinges
 
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.dynamics import SwingModel
 from gaitfsr.model.joints import generalized_forces
-from gaitfsr.model.mujoco_oracle import MujocoBody, from_hinges, to_hinges
 
 pytest.importorskip("mujoco")
 

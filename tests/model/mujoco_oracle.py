@@ -1,5 +1,8 @@
 """The same seven-segment body built in MuJoCo: an independent oracle for tests and benchmarks.
 
+Test code, not part of the package: ``tests/model/test_mujoco_oracle.py`` imports it
+beside itself, ``benchmarks/bench_dynamics.py`` loads it from this folder.
+
 MuJoCo (``mujoco`` from PyPI) integrates a kinematic tree of rigid bodies with its own
 recursive (composite rigid body / RNE) algorithms, so agreement with
 :class:`gaitfsr.model.dynamics.SwingModel` checks our Lagrange derivation independently.
@@ -15,7 +18,7 @@ pose (feet flat, every other segment vertical), without using ``model/kinematics
   before its hinge, so a prescribed base motion is imposed through the toe's lab
   trajectory and ``mj_inverse`` returns the toe reaction force on the slides.
 
-``mujoco`` is imported lazily: the package does not need it at run time.
+``mujoco`` (a dev dependency) is imported lazily, on first use.
 """
 
 from __future__ import annotations
