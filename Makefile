@@ -18,8 +18,9 @@ demo: $(STAMP)
 	$(BIN)/gaitfsr demo --out demo-out
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks examples tools
+	$(BIN)/ruff format --check src tests benchmarks examples tools
+	$(BIN)/python tools/import_contract.py src/gaitfsr
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
