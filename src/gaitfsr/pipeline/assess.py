@@ -476,8 +476,9 @@ def step_results(
     limits_of: Callable[[PerturbationCondition], FSRLimits],
 ) -> tuple[StepResult, ...]:
     """Each step with what the measures found, typed, for the report: the ExFSR it was
-    measured in (standing foot's FSR at its condition, Eq. 4.3's shift by its gap), its
-    M_L(n)/M_U(n) with their times and its b_min, all as ``measures`` computed them."""
+    measured in (the standing foot's FSR at its condition, the upper limit shifted by
+    its gap: §4.3.1, Fig. 11), its M_L(n)/M_U(n) with their times, its toe-off's FSR
+    inclusion and its b_min, all as ``measures`` computed them."""
     excluded = {e.index for e in measures.excluded}
     ex, xc = measures.exfsr, measures.xcom
     ex_at = {i: k for k, i in enumerate(ex.step_index)} if ex is not None else {}
@@ -486,6 +487,7 @@ def step_results(
     for step in states.steps:
         exfsr: ExFSR | None = None
         margin: StepMargin | None = None
+        inside: bool | None = None
         if ex is not None and step.index in ex_at:
             k = ex_at[step.index]
             exfsr = extended_fsr(limits_of(step.condition), step.gap_nd)
@@ -495,12 +497,13 @@ def step_results(
                 float(ex.t_lower_s[k]),
                 float(ex.t_upper_s[k]),
             )
+            inside = bool(ex.toe_off_inside[k])
         b_min = (
             float(xc.b_min_m[xc_at[step.index]])
             if xc is not None and step.index in xc_at
             else math.nan
         )
-        out.append(StepResult(step, step.index not in excluded, exfsr, margin, b_min))
+        out.append(StepResult(step, step.index not in excluded, exfsr, margin, inside, b_min))
     return tuple(out)
 
 

@@ -314,13 +314,15 @@ class StepResult:
 
     ``exfsr`` is the ExFSR the step was measured in and ``margin`` its M_L(n), M_U(n)
     with the times they were reached (§4.3.1; None: the step was not evaluated);
-    ``b_min_m`` its XCOM margin (Eq. 4.1; NaN when unavailable).
+    ``toe_off_inside`` whether its toe-off state lies in the FSR (§3.4); ``b_min_m`` its
+    XCOM margin (Eq. 4.1; NaN when unavailable).
     """
 
     step: StepState
     valid: bool
     exfsr: ExFSR | None = None
     margin: StepMargin | None = None
+    toe_off_inside: bool | None = None
     b_min_m: float = math.nan
 
     @property
@@ -359,13 +361,15 @@ MAX_STRIP_STEPS = 48
 
 def _toe_off_figure(data: ReportInputs, drawn: Sequence[StepResult]) -> Figure:
     sets: dict[str, tuple[list[float], list[float]]] = {}
+    inside: dict[str, list[bool]] = {}
     for result in drawn:
         step = result.step
         label = f"{step.stance_side.value} foot standing"
         x0, v0 = step.toe_off_state
         sets.setdefault(label, ([], []))[0].append(x0)
         sets[label][1].append(v0)
-    return toe_off_states_figure(data.fsr, sets)
+        inside.setdefault(label, []).append(bool(result.toe_off_inside))
+    return toe_off_states_figure(data.fsr, sets, inside=inside)
 
 
 def _exfsr_panels(drawn: Sequence[StepResult]) -> list[tuple[StepState, ExFSR, float, float]]:

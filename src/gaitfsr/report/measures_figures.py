@@ -74,10 +74,12 @@ def toe_off_states_figure(
     states: Mapping[str, tuple[npt.ArrayLike, npt.ArrayLike]],
     title: str = "Toe-off COM states and the FSR (thesis Fig. 9)",
     x_range_nd: tuple[float, float] = (-2.25, 0.5),
+    inside: Mapping[str, npt.ArrayLike] | None = None,
 ) -> Figure:
     """Fig. 9: the FSR's lower and upper limits and toe-off states, one marker set per
     label of ``states`` (label -> (x0_nd, v0_nd)); the legend gives each set's share
-    inside the FSR."""
+    inside the FSR: from ``inside`` (label -> one bool per state, as the measures found
+    it) when given, else tested here against ``limits``."""
     if not states:
         raise InputError("toe-off figure: give at least one set of toe-off states")
     fig = Figure(figsize=(7.0, 4.8))
@@ -90,12 +92,13 @@ def toe_off_states_figure(
         xa, va = np.asarray(x0, dtype=float), np.asarray(v0, dtype=float)
         if xa.shape != va.shape or xa.size == 0:
             raise InputError(f"toe-off figure: set {label!r} needs equal, non-empty x and v")
-        inside = 100.0 * float(np.mean(limits.contains(xa, va)))
+        found = limits.contains(xa, va) if inside is None else np.asarray(inside[label], bool)
+        share = 100.0 * float(np.mean(found))
         ax.scatter(
             xa,
             va,
             marker=markers[k % len(markers)],
-            label=f"{label}: {xa.size} toe-offs, {inside:.1f}% inside",
+            label=f"{label}: {xa.size} toe-offs, {share:.1f}% inside",
             zorder=3,
         )
     cond = ", ".join(f"{k}={_short(v)}" for k, v in limits.condition.items())
