@@ -34,15 +34,22 @@ import tempfile
 import threading
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive
+from gaitfsr.model.actuators import (
+    ActuatorParameters,
+    activation_rate,
+    active_torques,
+    passive_torques,
+)
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.backend import CASADI
+from gaitfsr.model.contact import ContactParameters, element_forces, element_points_in_foot
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.kinematics import (
@@ -55,10 +62,6 @@ from gaitfsr.model.kinematics import (
     whole_body_com,
 )
 from gaitfsr.units import G
-
-if TYPE_CHECKING:  # the colleague's modules; imported at run time only when used
-    from gaitfsr.model.actuators import ActuatorParameters
-    from gaitfsr.model.contact import ContactParameters
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -211,8 +214,6 @@ class SwingModel:
         #: ``model/simulate.py`` (name -> NumericFunction).
         self.numeric_cache: dict[str, Any] = {}
         if contact is not None:
-            from gaitfsr.model.contact import element_points_in_foot
-
             self.element_points_in_foot = np.asarray(
                 element_points_in_foot(body.foot, contact.n_elements), dtype=float
             )
@@ -372,8 +373,6 @@ class SwingModel:
     def _contact(self, q: Any, qd: Any, pts: Any) -> tuple[Any, Any, Any]:
         if self.contact is None or self.n_elements == 0:
             return ca.SX.zeros(N_COORDINATES, 1), ca.SX.zeros(0, 2), ca.SX.zeros(0, 2)
-        from gaitfsr.model.contact import element_forces
-
         q_total = ca.SX.zeros(N_COORDINATES, 1)
         per_foot = []
         for p in (pts.stance_elements, pts.swing_elements):
@@ -393,8 +392,6 @@ class SwingModel:
         self.joint_torques: Any = None
         if self.actuators is None:
             return
-        from gaitfsr.model.actuators import activation_rate, active_torques, passive_torques
-
         n = N_COORDINATES
         x = ca.SX.sym("x", N_STATE)
         u = ca.SX.sym("u", N_JOINTS)
