@@ -447,3 +447,34 @@ def test_a_named_perturbation_replaces_the_detected_one(
     assert any("the named one was used" in w for w in result.summary["warnings"])
     with result.files["steps"].open() as handle:
         assert {r["perturbation_kind"] for r in csv.DictReader(handle)} == {"rotation"}
+
+
+def test_failed_event_detection_uses_the_files_events_in_one_step_states_call(
+    synthetic_high: tuple[Path, object], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import gaitfsr.pipeline.assess as assess
+
+    trial, _ = synthetic_high
+    calls: list[object] = []
+    real = assess.step_states
+
+    def counting(*args: object, **kwargs: object) -> object:
+        calls.append(kwargs.get("events"))
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    def failing(*_: object) -> None:
+        raise InputError("marker 'LHEE' not found")
+
+    monkeypatch.setattr(assess, "step_states", counting)
+    monkeypatch.setattr(assess, "detect_events", failing)
+    result = assess.assess_trial(trial)
+    assert len(calls) == 1  # once, with the file's own events
+    from gaitfsr.mocap.c3d import read_trial
+
+    assert calls[0] == tuple(read_trial(trial).events)  # the file's own
+    assert any(
+        "auto event detection failed (marker 'LHEE' not found); the file's own events were used"
+        in w
+        for w in result.summary["warnings"]
+    )
+    assert result.summary["n_steps"] > 10
