@@ -24,12 +24,8 @@ from rich.progress import (
 )
 
 from gaitfsr.cli.common import add_json_flag, emit_json
-from gaitfsr.errors import EXIT_OK, GaitfsrError
-from gaitfsr.jsonio import require_writable
+from gaitfsr.errors import EXIT_OK
 from gaitfsr.mocap.events import EventMethod
-
-#: The stages assess reports to its progress callback.
-STAGES = ("read", "steps", "measures", "report")
 
 ASSESS_EXAMPLE = """examples:
   gaitfsr assess walk01.c3d --out walk01-report
@@ -225,72 +221,52 @@ def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
 
 def run_assess(args: argparse.Namespace) -> int:
     # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
-    from gaitfsr.pipeline.assess import assess_trial, find_trials
-    from gaitfsr.pipeline.options import FSRSpec
+    from gaitfsr.pipeline.assess import STAGES, assess_trials
 
-    trials = find_trials(args.trial)
-    fsr = FSRSpec.parse(args.fsr)
-    out_root = Path(args.out) if args.out else None
-    if out_root is not None:
-        require_writable(out_root, "--out", folder=True)  # before any trial is read
-    results: list[Any] = []
-    failures: list[tuple[Path, str]] = []
-    code = EXIT_OK
     with progress_bar(enabled=not args.json) as progress:
-        task = progress.add_task("assess", total=len(trials) * len(STAGES))
-        for trial in trials:
+        task = progress.add_task("assess", total=None)
 
-            def stage(name: str, trial: Path = trial) -> None:
-                progress.update(task, description=f"{trial.name}: {name}")
-                progress.advance(task)
+        def on_start(total: int) -> None:
+            progress.update(task, total=total * len(STAGES))
 
-            if out_root is None:
-                out_dir = Path(f"{trial.stem}-assessment")
-            else:
-                out_dir = out_root if len(trials) == 1 else out_root / trial.stem
-            try:
-                result = assess_trial(
-                    trial,
-                    height_m=args.height,
-                    mass_kg=args.mass,
-                    markers=args.markers,
-                    fsr=fsr,
-                    out_dir=out_dir,
-                    events=args.events,
-                    strength=args.strength,
-                    progress=stage,
-                    formulation=args.formulation,
-                    toe_off=args.toe_off,
-                )
-            except GaitfsrError as exc:
-                if len(trials) == 1:
-                    raise
-                failures.append((trial, str(exc)))
-                code = max(code, exc.exit_code)
-            else:
-                results.append(result)
-                if result.replaced:
-                    names = ", ".join(p.name for p in result.replaced)
-                    print(
-                        f"gaitfsr assess: warning: replaced {names} in {out_dir}",
-                        file=sys.stderr,
-                    )
+        def stage(trial: Path, name: str) -> None:
+            progress.update(task, description=f"{trial.name}: {name}")
+            progress.advance(task)
+
+        batch = assess_trials(
+            args.trial,
+            args.out,
+            progress=stage,
+            on_start=on_start,
+            height_m=args.height,
+            mass_kg=args.mass,
+            markers=args.markers,
+            fsr=args.fsr,
+            events=args.events,
+            strength=args.strength,
+            formulation=args.formulation,
+            toe_off=args.toe_off,
+        )
+    for result, out_dir in batch.results:
+        if result.replaced:
+            names = ", ".join(p.name for p in result.replaced)
+            print(f"gaitfsr assess: warning: replaced {names} in {out_dir}", file=sys.stderr)
     if args.json:
-        if len(trials) == 1:
-            emit_json(results[0].to_dict())
+        if len(batch.results) + len(batch.failures) == 1:
+            emit_json(batch.results[0][0].to_dict())
         else:
             emit_json(
                 {
-                    "trials": [r.to_dict() for r in results],
-                    "failed": [{"trial": str(t), "error": e} for t, e in failures],
+                    "trials": [r.to_dict() for r, _ in batch.results],
+                    "failed": [{"trial": str(t), "error": str(e)} for t, e in batch.failures],
                 }
             )
     else:
-        for item in results:
-            print(item.text_summary())
-        for trial, message in failures:
-            print(f"gaitfsr assess: {trial.name} failed: {message}", file=sys.stderr)
-    return code
+        for result, _ in batch.results:
+            print(result.text_summary())
+        for trial, error in batch.failures:
+            print(f"gaitfsr assess: {trial.name} failed: {error}", file=sys.stderr)
+    return max([EXIT_OK, *(e.exit_code for _, e in batch.failures)])
 
 
 def run_cohort(args: argparse.Namespace) -> int:

@@ -29,7 +29,7 @@ from warnings import catch_warnings, simplefilter
 
 import numpy as np
 
-from gaitfsr.errors import InputError, InputWarning
+from gaitfsr.errors import GaitfsrError, InputError, InputWarning
 from gaitfsr.fsr.limits import FSRLimits
 from gaitfsr.fsr.problem import FSRFormulation
 from gaitfsr.fsr.tables import TABLE2_SOURCE
@@ -468,6 +468,69 @@ def assess_trial(
             platform,
         )
     return AssessmentResult(trial_path, summary, files, replaced)
+
+
+#: The stages of one assessment, in order, as ``assess_trial`` reports them to ``progress``.
+STAGES: tuple[str, ...] = ("read", "steps", "measures", "report")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class BatchResult:
+    """``gaitfsr assess`` over a file or a folder: each trial's result, the output folder
+    it wrote into, and the trials that failed with their error."""
+
+    results: tuple[tuple[AssessmentResult, Path], ...]
+    failures: tuple[tuple[Path, GaitfsrError], ...]
+
+
+def output_folder(trial: Path, out_root: Path | None, n_trials: int) -> Path:
+    """Where a trial's files go: ``<stem>-assessment`` without ``--out``; ``--out`` itself
+    for one trial, a ``<stem>`` folder inside it for each trial of a folder."""
+    if out_root is None:
+        return Path(f"{trial.stem}-assessment")
+    return out_root if n_trials == 1 else out_root / trial.stem
+
+
+def assess_trials(
+    path: str | Path,
+    out_root: str | Path | None = None,
+    progress: Callable[[Path, str], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+    fsr: str | Path | FSRSpec = "thesis",
+    **options: Any,
+) -> BatchResult:
+    """Assess the trial at ``path``, or every trial of a folder (:func:`find_trials`),
+    each into :func:`output_folder`; ``fsr`` and ``options`` go to :func:`assess_trial`.
+
+    ``fsr`` and ``out_root`` are checked before any trial is read. One trial's error is
+    raised; in a folder a failed trial is recorded and the others go on. ``on_start`` is
+    called with the number of trials, ``progress(trial, stage)`` as each stage starts.
+    """
+    trials = find_trials(path)
+    spec = FSRSpec.parse(fsr)
+    root = Path(out_root) if out_root is not None else None
+    if root is not None:
+        require_writable(root, "--out", folder=True)  # before any trial is read
+    results: list[tuple[AssessmentResult, Path]] = []
+    failures: list[tuple[Path, GaitfsrError]] = []
+    if on_start is not None:
+        on_start(len(trials))
+    for trial in trials:
+        out_dir = output_folder(trial, root, len(trials))
+
+        def stage(name: str, trial: Path = trial) -> None:
+            if progress is not None:
+                progress(trial, name)
+
+        try:
+            result = assess_trial(trial, fsr=spec, out_dir=out_dir, progress=stage, **options)
+        except GaitfsrError as exc:
+            if len(trials) == 1:
+                raise
+            failures.append((trial, exc))
+        else:
+            results.append((result, out_dir))
+    return BatchResult(tuple(results), tuple(failures))
 
 
 def step_results(
