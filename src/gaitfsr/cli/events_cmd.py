@@ -11,8 +11,6 @@ from rich.table import Table
 from gaitfsr.cli.common import add_json_flag, emit_json
 from gaitfsr.mocap.c3d import read_trial
 from gaitfsr.mocap.events import EventMethod, detect_events
-from gaitfsr.mocap.trc import read_trc
-from gaitfsr.mocap.trial import Trial
 
 CLI_METHODS = (EventMethod.AUTO, EventMethod.FORCEPLATE, EventMethod.KINEMATIC)
 
@@ -45,14 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     parser.set_defaults(func=run)
 
 
-def _read(path: str) -> Trial:
-    if path.lower().endswith(".trc"):
-        return read_trc(path)
-    return read_trial(path, force_plates=True)
-
-
 def run(args: argparse.Namespace) -> int:
-    trial = _read(args.trial)
+    trial = read_trial(args.trial)  # C3D (with its force plates) or TRC, by suffix
     method = EventMethod.parse(args.method)
     events = detect_events(trial, method)
     rows = [
