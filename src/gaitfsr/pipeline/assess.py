@@ -42,9 +42,9 @@ from gaitfsr.measures.trial_measures import (
     limits_for_condition,
 )
 from gaitfsr.mocap.c3d import read_trial
-from gaitfsr.mocap.events import EventMethod, detect_events, platform_cluster, sagittal_axes
+from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES, MarkerSet, load_markerset, pick
-from gaitfsr.mocap.platform import characterize, platform_motion
+from gaitfsr.mocap.platform import characterize, trial_platform_motion
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
 from gaitfsr.mocap.trial import Event, Trial
@@ -269,14 +269,12 @@ def trial_events(trial: Trial, method: EventMethod, warnings: list[str]) -> tupl
 
 def platform_record(trial: Trial) -> PlatformRecord:
     """Whole-trial perturbation from the platform markers (``mocap/platform.py``)."""
-    cluster = platform_cluster(trial)
-    if cluster is None:
+    motion = trial_platform_motion(trial)
+    if motion is None:
         return PlatformRecord(
             PerturbationCondition(),
             note="no platform markers: the trial is assessed as unperturbed walking",
         )
-    axes = sagittal_axes(trial)
-    motion = platform_motion(trial.time_s, cluster, axes.forward, axes.up)
     return PlatformRecord(characterize(motion), motion.time_s, motion.vertical_m, motion.pitch_rad)
 
 
