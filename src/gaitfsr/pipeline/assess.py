@@ -10,11 +10,14 @@ Pipeline (thesis §3.4, §4.3-4.4):
 3. the FSR each step is tested against (:class:`FSRSpec`): the thesis's Table 2 model for
    the detected condition (its generic 1.8 m / 80 kg body), the subject's own FSR solved
    by collocation (its swings starting from the toe-off state measured in the trial,
-   :class:`ToeOffChoice`, under the chosen formulation), or precomputed limits from a
-   folder;
+   :class:`ToeOffChoice`, under the chosen formulation; ``pipeline/subject_fsr.py``), or
+   precomputed limits from a folder;
 4. all measures (``measures/trial_measures.py``): Table 3 aggregates, b_min,avg,
    variability (or unavailable with the reason), FSR inclusion at toe-off;
-5. the three output files, written only into ``out_dir``.
+5. the three output files (steps.csv and summary.json: ``pipeline/outputs.py``; the
+   report draws :func:`step_results`), written only into ``out_dir``.
+
+:func:`assess_trials` runs it over a file or a folder of trials (``gaitfsr assess``).
 """
 
 from __future__ import annotations
