@@ -113,6 +113,17 @@ def test_a_function_level_import_without_a_reason_is_caught(tmp_path: Path) -> N
     found = contract.check(_package(tmp_path, files))
     assert _rules(found) == [("lazy", "fake.cli.other")]
     assert found[0].line == 2
+    # a comment ending the statement above is not a reason for this import
+    files["cli/other.py"] = (
+        "def run():\n    x = 1  # a number\n    from fake.pipeline.assess import G\n"
+        "    return G + x\n"
+    )
+    assert _rules(contract.check(_package(tmp_path, files))) == [("lazy", "fake.cli.other")]
+    files["cli/other.py"] = (
+        "def run():\n    from fake.pipeline.assess import G  # lazy: --help stays fast\n"
+        "    return G\n"
+    )
+    assert contract.check(_package(tmp_path, files)) == []
 
 
 def test_scipy_signal_is_confined_to_the_filtering_module(tmp_path: Path) -> None:

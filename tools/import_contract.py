@@ -92,14 +92,19 @@ def module_names(package_dir: Path) -> dict[str, Path]:
     return out
 
 
-def _comment_lines(source: str) -> set[int]:
+def _comment_lines(source: str) -> tuple[set[int], set[int]]:
+    """Lines with a comment that says something (not a bare ``noqa``/``type:`` pragma),
+    and those of them where the comment is the whole line."""
     lines: set[int] = set()
+    whole: set[int] = set()
     for tok in tokenize.generate_tokens(io.StringIO(source).readline):
         if tok.type == tokenize.COMMENT:
             text = tok.string.lstrip("#").strip()
             if text and not text.startswith(("noqa", "type:")):
                 lines.add(tok.start[0])
-    return lines
+                if not tok.line[: tok.start[1]].strip():
+                    whole.add(tok.start[0])
+    return lines, whole
 
 
 def _resolve(module: str, is_package: bool, node: ast.ImportFrom) -> str:
@@ -127,7 +132,7 @@ def imports_of(module: str, path: Path, known: Iterable[str]) -> list[Import]:
     """
     source = path.read_text(encoding="utf-8")
     tree = ast.parse(source, filename=str(path))
-    comments = _comment_lines(source)
+    comments, whole_line = _comment_lines(source)
     names = set(known)
     is_package = path.name == "__init__.py"
     found: list[Import] = []
@@ -145,7 +150,9 @@ def imports_of(module: str, path: Path, known: Iterable[str]) -> list[Import]:
         else:
             continue
         end = getattr(node, "end_lineno", None) or node.lineno
-        commented = any(n in comments for n in range(node.lineno - 1, end + 1))
+        commented = (node.lineno - 1 in whole_line) or any(
+            n in comments for n in range(node.lineno, end + 1)
+        )
         commented = commented or commented_until.get(node.lineno - 1, False)
         commented_until[end] = commented
         for target in dict.fromkeys(targets):
