@@ -9,7 +9,7 @@ Glossary (architecture doc), in the standing foot's x_nd:
 - s(t): signed Euclidean distance in the (x_nd, v_nd) plane from the state to a limit,
   positive on the feasible side (above L, below U_ex); M(n) = min over the step of s(t).
 
-The distance is exact (``gaitfsr.fsr.limits``); a whole trial is solved in one
+The distance is exact (``gaitfsr.fsr.published.limits``); a whole trial is solved in one
 vectorized pass, each sample carrying its own step's shifted upper limit.
 """
 

@@ -13,21 +13,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.points.result import FSRResult
 from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.published.tables import published_limits, table2
+from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.types import FloatArray
 
-FloatArray = npt.NDArray[np.float64]
 Curve = Callable[[FloatArray], FloatArray]
 
 
 def thesis_unperturbed_references() -> dict[str, tuple[Curve, Curve]]:
     """The thesis's Table 2 at f = A = 0: {label: (lower(x), upper(x))}, both kinds."""
-    from gaitfsr.fsr.published.tables import table2
-    from gaitfsr.model.perturbation import PerturbationKind
-
     out: dict[str, tuple[Curve, Curve]] = {}
     models = table2()
     for kind in (PerturbationKind.VERTICAL, PerturbationKind.ROTATION):
@@ -49,7 +47,7 @@ def fsr_figure(
     ``references`` maps a label to (lower(x_nd), upper(x_nd)) callables; None uses
     :func:`thesis_unperturbed_references`. ``published`` adds the published unperturbed
     limits the thesis's Fig. 7 compares with (Yang et al. 2008, Pai & Patton 1997;
-    :func:`gaitfsr.fsr.tables.published_limits`); None: only for an unperturbed result.
+    :func:`gaitfsr.fsr.published.tables.published_limits`); None: only for an unperturbed result.
     Returns the matplotlib Figure; writes it to ``path`` when given.
     """
     import matplotlib
@@ -102,8 +100,6 @@ def fsr_figure(
 
 
 def _draw_published(ax: Any) -> None:
-    from gaitfsr.fsr.published.tables import published_limits
-
     by_source: dict[str, list[tuple[float, float]]] = {}
     for point in published_limits():
         by_source.setdefault(point.source, []).append((point.x_nd, point.v_nd))
