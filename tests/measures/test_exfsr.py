@@ -128,12 +128,17 @@ def test_envelope_distance_never_exceeds_sampled_points(
     env = EnvelopeLimit((PolynomialLimit(a1, b1, c1), PolynomialLimit(a2, b2, c2)), mode)
     d = float(env.distance(np.array([p]), np.array([q]))[0])
     xs = np.linspace(-8, 8, 8001)
-    sampled = np.hypot(xs - p, env.value(xs) - q).min()
+    values = env.value(xs)
+    sampled = np.hypot(xs - p, values - q).min()
     assert d <= sampled + 1e-12
-    # the nearest point lies within |q - env(p)| of p, inside the sampled span when
-    # that span is wide enough, so the sampled minimum is close to exact
+    # the nearest point x* lies within d of p, inside the sampled span when that span is
+    # wide enough; a grid point lies within h/2 of x*, which adds at most
+    # h/2 * sqrt(1 + slope^2) to the distance (the curve's steepest slope near x*)
     if abs(p) + d < 7.5:
-        assert sampled - d <= 2e-3 * (1 + d) + 1e-9
+        h = xs[1] - xs[0]
+        near = np.abs(xs - p) <= d + 2 * h
+        slope = float(np.abs(np.gradient(values, xs)[near]).max())
+        assert sampled - d <= 0.5 * h * np.hypot(1.0, slope) * 1.01 + 1e-9
 
 
 @settings(max_examples=60, deadline=None)
