@@ -19,7 +19,7 @@ from gaitfsr.fsr.problem import (
     StanceHeel,
     TerminalRest,
 )
-from gaitfsr.model.toe_off import ToeOffState
+from gaitfsr.model.toe_off import HatState, ToeOffState
 
 
 def _unit(low: float, high: float) -> st.SearchStrategy[float]:
@@ -43,6 +43,20 @@ formulations = st.builds(
         rate_tolerance_rad_s=st.tuples(*[_unit(0.0, 2.0)] * 6),
         source=st.text(min_size=1, max_size=20),
         n_toe_offs=st.integers(0, 50),
+        hat=st.none()
+        | st.builds(
+            HatState,
+            lean_rad=st.none() | _unit(-0.3, 0.3),
+            lean_tolerance_rad=_unit(0.0, 0.5),
+            rate_rad_s=_unit(-2.0, 2.0),
+            rate_tolerance_rad_s=_unit(0.0, 2.0),
+        ).map(
+            lambda h: (
+                h
+                if h.lean_rad is not None
+                else HatState(None, None, h.rate_rad_s, h.rate_tolerance_rad_s)
+            )
+        ),
     )
     | st.builds(
         ToeOffState.posture,

@@ -162,3 +162,50 @@ def test_the_grounded_toe_off_box_holds_rates_and_moments_but_not_the_stance_ank
     assert len(rows) == 15
     literal = FSRProblem(winter(), NO_PERTURBATION, Limit.LOWER, dyn, acts, THESIS_LITERAL)  # type: ignore[arg-type]
     assert len(literal._toe_off_rows(x0)) == 6  # the six angles, rates and moments free
+
+
+def test_a_measured_hat_box_replaces_the_trunk_defaults_at_toe_off(
+    model: tuple[object, object],
+) -> None:
+    from gaitfsr.model.indices import Segment
+    from gaitfsr.model.toe_off import HatState
+
+    dyn, acts = model
+    form = FSRFormulation()
+    default = FSRProblem(winter(), NO_PERTURBATION, Limit.UPPER, dyn, acts, form)  # type: ignore[arg-type]
+    ocp = default.build()
+    assert ocp.x0_bounds is not None
+    hat = int(Segment.HAT)
+    tilt = form.hat_tilt_max_rad
+    assert ocp.x0_bounds[0][hat] == pytest.approx(math.pi / 2 - tilt)
+    # a real toe-off leaning 12 deg forward, pitching back at 0.2 +/- 0.5 rad/s
+    lean = HatState(math.radians(-12.0), math.radians(3.0), 0.2, 0.5)
+    measured = form.toe_off
+    state = ToeOffState(
+        measured.joint_angles_rad,
+        measured.angle_tolerance_rad,
+        "test",
+        measured.joint_rates_rad_s,
+        measured.rate_tolerance_rad_s,
+        **lean.fields(),  # type: ignore[arg-type]
+    )
+    problem = FSRProblem(
+        winter(),
+        NO_PERTURBATION,
+        Limit.UPPER,
+        dyn,
+        acts,
+        form.with_(toe_off=state),  # type: ignore[arg-type]
+    )
+    ocp = problem.build()
+    assert ocp.x0_bounds is not None
+    assert ocp.x0_bounds[0][hat] == pytest.approx(math.pi / 2 - math.radians(15.0))
+    assert ocp.x0_bounds[1][hat] == pytest.approx(math.pi / 2 - math.radians(9.0))
+    # the swing's box holds the measured start and the formulation's tilt
+    assert ocp.x_bounds[0][hat] == pytest.approx(math.pi / 2 - math.radians(15.0))
+    assert ocp.x_bounds[1][hat] == pytest.approx(math.pi / 2 + tilt)
+    # the initial HAT rate row: the measured box, not +/- 0.5
+    assert ocp.boundary_bounds is not None
+    lo, hi = ocp.boundary_bounds
+    rows = zip(lo, hi, strict=True)
+    assert any(a == pytest.approx(-0.3) and b == pytest.approx(0.7) for a, b in rows)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError
 from gaitfsr.model.indices import Joint
-from gaitfsr.model.toe_off import ToeOffState
+from gaitfsr.model.toe_off import HatState, ToeOffState
 
 ANGLES = (0.0, 0.2, 0.4, -0.1, 0.6, -0.2)
 
@@ -64,3 +64,32 @@ def test_bad_states_are_input_errors(kwargs: dict[str, object]) -> None:
     base.update(kwargs)
     with pytest.raises(InputError):
         ToeOffState(**base)  # type: ignore[arg-type]
+
+
+def test_the_hat_box_is_absent_unless_given_and_round_trips() -> None:
+    plain = ToeOffState.measured(ANGLES, [0.1] * 6, [1.0] * 6, [0.5] * 6, "lab")
+    assert plain.hat_lean_bounds() is None and plain.hat_rate_bounds() is None
+    hat = HatState(
+        lean_rad=-0.07, lean_tolerance_rad=0.05, rate_rad_s=0.2, rate_tolerance_rad_s=0.5
+    )
+    state = ToeOffState.measured(ANGLES, [0.1] * 6, [1.0] * 6, [0.5] * 6, "lab", hat=hat)
+    assert state.hat_lean_bounds() == pytest.approx((-0.12, -0.02))
+    assert state.hat_rate_bounds() == pytest.approx((-0.3, 0.7))
+    assert ToeOffState.from_dict(state.to_dict()) == state
+    rate_only = HatState(None, None, 0.2, 0.5)
+    state = ToeOffState.measured(ANGLES, [0.1] * 6, None, None, "pelvis", hat=rate_only)
+    assert state.hat_lean_bounds() is None and state.hat_rate_bounds() == pytest.approx((-0.3, 0.7))
+    assert ToeOffState.from_dict(state.to_dict()) == state
+
+
+@pytest.mark.parametrize(
+    "hat",
+    [
+        {"hat_lean_rad": 0.1},  # without its tolerance
+        {"hat_rate_rad_s": 0.1, "hat_rate_tolerance_rad_s": -0.5},
+        {"hat_lean_rad": math.nan, "hat_lean_tolerance_rad": 0.1},
+    ],
+)
+def test_bad_hat_boxes_are_input_errors(hat: dict[str, float]) -> None:
+    with pytest.raises(InputError, match="HAT"):
+        ToeOffState(ANGLES, (0.1,) * 6, "test", **hat)  # type: ignore[arg-type]

@@ -129,6 +129,10 @@ def _enum(kind: type[Enum], value: Any, what: str) -> Enum:
         raise InputError(f"{what} must be one of {allowed}, got {value!r}") from None
 
 
+#: The HAT's box at toe-off (:class:`ToeOffState`), radians and rad/s.
+HAT_KEYS = ("hat_lean_rad", "hat_lean_tolerance_rad", "hat_rate_rad_s", "hat_rate_tolerance_rad_s")
+
+
 def _toe_off(value: Any, what: str) -> ToeOffState:
     """A ``[toe_off]`` table: :meth:`ToeOffState.to_dict`'s names, angles also in degrees
     (``*_deg``), a tolerance either one number for every joint or one per joint, and
@@ -148,6 +152,7 @@ def _toe_off(value: Any, what: str) -> ToeOffState:
         "moment_tolerance_n_m_kg",
         "source",
         "n_toe_offs",
+        *HAT_KEYS,
     }
     keys = set(value)
     if keys - allowed:
@@ -181,6 +186,7 @@ def _toe_off(value: Any, what: str) -> ToeOffState:
     count = table.get("n_toe_offs", 0)
     if isinstance(count, bool) or not isinstance(count, int):
         raise InputError(f"{what}: n_toe_offs must be a whole number, got {count!r}")
+    hat = {key: _number(table[key], f"{what}: {key}") for key in HAT_KEYS if key in table}
     return ToeOffState(
         joint_angles_rad=tuple(rad),
         angle_tolerance_rad=tuple(tol),
@@ -190,6 +196,7 @@ def _toe_off(value: Any, what: str) -> ToeOffState:
         joint_moments_n_m_kg=None if moments is None else tuple(moments),
         moment_tolerance_n_m_kg=None if moment_tol is None else tuple(moment_tol),
         n_toe_offs=count,
+        **hat,
     )
 
 

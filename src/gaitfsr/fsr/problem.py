@@ -293,6 +293,35 @@ def formulation_preset(name: str) -> FSRFormulation | None:
     return None
 
 
+def initial_hat_angle_box(form: FSRFormulation) -> tuple[float, float]:
+    """The HAT's segment angle at toe-off, rad: the toe-off state's measured lean box
+    where it has one (the seventh initial angle of thesis §3.3.1, from the recording),
+    else the formulation's tilt from upright."""
+    measured = form.toe_off.hat_lean_bounds()
+    if measured is not None:
+        return math.pi / 2 + measured[0], math.pi / 2 + measured[1]
+    return math.pi / 2 - form.hat_tilt_max_rad, math.pi / 2 + form.hat_tilt_max_rad
+
+
+def hat_angle_box(form: FSRFormulation) -> tuple[float, float]:
+    """The HAT's segment angle during the swing, rad: within the formulation's tilt of
+    upright, widened to hold the measured toe-off box (a real start is admissible)."""
+    lo, hi = initial_hat_angle_box(form)
+    tilt = form.hat_tilt_max_rad
+    return min(lo, math.pi / 2 - tilt), max(hi, math.pi / 2 + tilt)
+
+
+def initial_hat_rate_bounds(form: FSRFormulation) -> tuple[float, float] | None:
+    """The HAT's angular rate at toe-off, rad/s: the toe-off state's measured box where
+    it has one (the seventh initial angular velocity of thesis §3.3.1), else
+    +/- ``initial_hat_rate_max_rad_s`` (None: free)."""
+    measured = form.toe_off.hat_rate_bounds()
+    if measured is not None:
+        return measured
+    w_hat = form.initial_hat_rate_max_rad_s
+    return None if w_hat is None else (-w_hat, w_hat)
+
+
 def base_expression(perturbation: Perturbation, t: Any, horizon_s: float = 3.0) -> Any:
     """The platform's base vector (6,) as a CasADi expression of time ``t`` (s).
 
@@ -488,9 +517,9 @@ class FSRProblem:
         if form.initial_com_vertical_speed_max_m_s is not None:
             vy = form.initial_com_vertical_speed_max_m_s
             brows.append((p0["com_vel_bos"][1], -vy, vy))
-        if form.initial_hat_rate_max_rad_s is not None:
-            w_hat = form.initial_hat_rate_max_rad_s
-            brows.append((x0[NQ + int(Segment.HAT)], -w_hat, w_hat))
+        hat_rate = initial_hat_rate_bounds(form)
+        if hat_rate is not None:
+            brows.append((x0[NQ + int(Segment.HAT)], *hat_rate))
         dh = pT["hat_com_bos"][1] - p0["hat_com_bos"][1]
         brows.append((dh, -form.hat_height_tolerance_m, form.hat_height_tolerance_m))
         boundary_rows = ca.vertcat(*[b[0] for b in brows])
@@ -590,8 +619,7 @@ class FSRProblem:
         lo = np.full(N_X, -np.inf)
         hi = np.full(N_X, np.inf)
         hat = int(Segment.HAT)
-        lo[hat] = math.pi / 2 - form.hat_tilt_max_rad
-        hi[hat] = math.pi / 2 + form.hat_tilt_max_rad
+        lo[hat], hi[hat] = hat_angle_box(form)
         # segment angles: generous physical boxes (joint ROM is a path constraint)
         for i in range(NQ):
             if i != hat:
@@ -608,8 +636,7 @@ class FSRProblem:
         form = self.formulation
         lo = np.full(NQ, -np.inf)
         hi = np.full(NQ, np.inf)
-        lo[int(Segment.HAT)] = math.pi / 2 - form.hat_tilt_max_rad
-        hi[int(Segment.HAT)] = math.pi / 2 + form.hat_tilt_max_rad
+        lo[int(Segment.HAT)], hi[int(Segment.HAT)] = initial_hat_angle_box(form)
         lo[int(Segment.RIGHT_FOOT)] = -form.initial_stance_heel_rise_max_rad
         hi[int(Segment.RIGHT_FOOT)] = math.radians(1.0)
         return lo, hi

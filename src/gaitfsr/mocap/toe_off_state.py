@@ -35,8 +35,9 @@ leaves the hips out. Without any trunk marker the hips are left free in the pool
 ankle free): the mean, and a box of ``BOX_SDS`` standard deviations with floors of
 :data:`ANGLE_FLOOR_RAD` and :data:`RATE_FLOOR_RAD_S`. With fewer than
 :data:`MIN_TOE_OFFS` toe-offs, or trials without leg markers, the result is None and a
-:class:`ToeOffWarning` says the default box is kept. Joint moments are not measured here
-(no inverse dynamics).
+:class:`ToeOffWarning` says the default box is kept. The HAT (the seventh segment) is
+boxed the same way, its lean and rate from the trunk axis, else its rate from the pelvic
+tilt (``mocap/hat_state.py``). Joint moments are not measured here (no inverse dynamics).
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ from gaitfsr.mocap.com import hip_joint_centres
 from gaitfsr.mocap.events import TOE_OFF, EventMethod, detect_events
 from gaitfsr.mocap.filtering import clean_markers
 from gaitfsr.mocap.frames import Progression, detect_progression
+from gaitfsr.mocap.hat_state import pelvic_tilt_rad, pool_hat_state
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, MarkerSet, pick, pick_group
 from gaitfsr.mocap.trial import Event, Trial
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
@@ -112,8 +114,10 @@ class ToeOffSamples:
     ``hat_lean_rad`` ``(n,)``: the HAT axis's angle from the vertical, counter-clockwise
     (backward lean) positive, i.e. ``q_HAT - pi/2``. ``thigh_rad`` ``(n, 2)``: the
     standing and swinging thighs' angles from the vertical (``q_thigh - pi/2``, forward
-    positive), which the hips are relative to the HAT. ``skipped`` lists why toe-offs
-    were not used.
+    positive), which the hips are relative to the HAT. ``hat_rate_rad_s`` ``(n,)``: the
+    HAT axis's angular rate (NaN where the trunk was not seen); ``pelvic_tilt_rad`` and
+    ``pelvic_tilt_rate_rad_s`` ``(n,)``: the anterior pelvic tilt and its rate
+    (``mocap/hat_state.py``). ``skipped`` lists why toe-offs were not used.
     """
 
     path: str
@@ -126,6 +130,9 @@ class ToeOffSamples:
     trunk_markers: tuple[str, ...]
     progression: str
     skipped: tuple[str, ...] = ()
+    hat_rate_rad_s: FloatArray = dataclasses.field(default_factory=lambda: np.empty(0))
+    pelvic_tilt_rad: FloatArray = dataclasses.field(default_factory=lambda: np.empty(0))
+    pelvic_tilt_rate_rad_s: FloatArray = dataclasses.field(default_factory=lambda: np.empty(0))
 
     @property
     def n(self) -> int:
@@ -259,6 +266,13 @@ def toe_off_samples(
         hat = np.full(trial.n_frames, np.nan)
 
     t = trial.time_s
+    if len(pelvis) == 4:  # L/R ASIS, L/R PSIS (the marker set's order)
+        asis = 0.5 * (clean[pelvis[0]] + clean[pelvis[1]])
+        psis = 0.5 * (clean[pelvis[2]] + clean[pelvis[3]])
+        tilt = pelvic_tilt_rad(asis, psis, sag)
+    else:
+        tilt = np.full(trial.n_frames, np.nan)
+    tilt_rate = np.gradient(tilt, t)
     # segment angles (n_frames, 7) with either side standing (as the model's right)
     q_by_stand: dict[str, tuple[FloatArray, FloatArray]] = {}
     for stand, swing in (("left", "right"), ("right", "left")):
@@ -273,6 +287,7 @@ def toe_off_samples(
         q[:, Segment.HAT] = hat
         q_by_stand[stand] = q, np.gradient(q, t, axis=0)
     rows_a, rows_r, lean, thighs, times, standing, skipped = [], [], [], [], [], [], []
+    lean_rate, tilts, tilt_rates = [], [], []
     for event in _toe_offs(trial, events, method):
         swing = event.side
         stand = "right" if swing == "left" else "left"
@@ -298,6 +313,9 @@ def toe_off_samples(
         rows_a.append(phi)
         rows_r.append(phid)
         lean.append(at[Segment.HAT] - math.pi / 2 if trunk_seen else math.nan)
+        lean_rate.append(at_d[Segment.HAT] if trunk_seen else math.nan)
+        tilts.append(float(np.interp(event.time_s, t, tilt)))
+        tilt_rates.append(float(np.interp(event.time_s, t, tilt_rate)))
         thighs.append([at[Segment.RIGHT_THIGH] - math.pi / 2, at[Segment.LEFT_THIGH] - math.pi / 2])
         times.append(event.time_s)
         standing.append(stand)
@@ -312,6 +330,9 @@ def toe_off_samples(
         trunk_markers=top,
         progression=prog.method,
         skipped=tuple(skipped),
+        hat_rate_rad_s=np.asarray(lean_rate, dtype=float),
+        pelvic_tilt_rad=np.asarray(tilts, dtype=float),
+        pelvic_tilt_rate_rad_s=np.asarray(tilt_rates, dtype=float),
     )
 
 
@@ -363,6 +384,16 @@ def pool_toe_off_states(samples: Sequence[ToeOffSamples]) -> ToeOffState | None:
     )
     if free:
         source += f"; {' and '.join(free)} free (no trunk markers)"
+    hat, hat_source = pool_hat_state(
+        np.concatenate([s.hat_lean_rad for s in samples]),
+        np.concatenate([s.hat_rate_rad_s for s in samples]),
+        np.concatenate([s.pelvic_tilt_rate_rad_s for s in samples]),
+        BOX_SDS,
+        ANGLE_FLOOR_RAD,
+        RATE_FLOOR_RAD_S,
+    )
+    if hat_source:
+        source += f"; {hat_source}"
     return ToeOffState.measured(
         joint_angles_rad=mean_a.tolist(),
         angle_tolerance_rad=tol_a.tolist(),
@@ -370,6 +401,7 @@ def pool_toe_off_states(samples: Sequence[ToeOffSamples]) -> ToeOffState | None:
         rate_tolerance_rad_s=tol_r.tolist(),
         source=source,
         n_toe_offs=n,
+        hat=hat,
     )
 
 

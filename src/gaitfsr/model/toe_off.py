@@ -44,6 +44,15 @@ def _six(values: Sequence[float] | None, what: str, allow_inf: bool) -> tuple[fl
     return out
 
 
+def _check_hat(value: float | None, tol: float | None, what: str) -> None:
+    if (value is None) != (tol is None):
+        raise InputError(f"toe-off {what}: give the value and its tolerance together")
+    if value is not None and not math.isfinite(value):
+        raise InputError(f"toe-off {what} must be a finite number; got {value!r}")
+    if tol is not None and (math.isnan(tol) or tol < 0):
+        raise InputError(f"toe-off {what} tolerance must be >= 0; got {tol!r}")
+
+
 @dataclass(frozen=True, slots=True)
 class ToeOffState:
     """Joint angles (rad), rates (rad/s) and moments (N m per kg of body mass) at toe-off,
@@ -60,6 +69,12 @@ class ToeOffState:
     joint_moments_n_m_kg: tuple[float, ...] | None = None
     moment_tolerance_n_m_kg: tuple[float, ...] | None = None
     n_toe_offs: int = 0
+    #: The HAT (seventh segment) at toe-off: lean from upright (rad, backward positive)
+    #: and angular rate (rad/s), each with its half-width; None: not measured.
+    hat_lean_rad: float | None = None
+    hat_lean_tolerance_rad: float | None = None
+    hat_rate_rad_s: float | None = None
+    hat_rate_tolerance_rad_s: float | None = None
 
     def __post_init__(self) -> None:
         _six(self.joint_angles_rad, "joint angles (rad)", allow_inf=False)
@@ -76,6 +91,8 @@ class ToeOffState:
             raise InputError("a toe-off state needs a source (where the values were measured)")
         if self.n_toe_offs < 0:
             raise InputError(f"n_toe_offs must be >= 0, got {self.n_toe_offs}")
+        _check_hat(self.hat_lean_rad, self.hat_lean_tolerance_rad, "HAT lean (rad)")
+        _check_hat(self.hat_rate_rad_s, self.hat_rate_tolerance_rad_s, "HAT rate (rad/s)")
 
     @classmethod
     def posture(
@@ -104,9 +121,10 @@ class ToeOffState:
         n_toe_offs: int = 0,
         joint_moments_n_m_kg: Sequence[float] | None = None,
         moment_tolerance_n_m_kg: Sequence[float] | None = None,
+        hat: HatState | None = None,
     ) -> ToeOffState:
         """A measured state whose boxes hold every joint but the stance ankle (module
-        docstring: x_nd and v_nd(0) set that one)."""
+        docstring: x_nd and v_nd(0) set that one), and the HAT where ``hat`` is given."""
 
         def free_stance_ankle(tol: Sequence[float] | None) -> tuple[float, ...] | None:
             if tol is None:
@@ -124,6 +142,7 @@ class ToeOffState:
             joint_moments_n_m_kg=_six(joint_moments_n_m_kg, "joint moments", allow_inf=False),
             moment_tolerance_n_m_kg=free_stance_ankle(moment_tolerance_n_m_kg),
             n_toe_offs=n_toe_offs,
+            **(hat.fields() if hat is not None else {}),
         )
 
     @classmethod
@@ -146,6 +165,16 @@ class ToeOffState:
         if angles is None or tol is None:
             raise InputError("toe-off state needs joint_angles_rad and angle_tolerance_rad")
         n = data.get("n_toe_offs", 0)
+
+        def number(key: str) -> float | None:
+            value = data.get(key)
+            if value is None:
+                return None
+            try:
+                return float(value)  # type: ignore[arg-type]
+            except (TypeError, ValueError):
+                raise InputError(f"toe-off state: {key} must be a number, got {value!r}") from None
+
         return cls(
             joint_angles_rad=angles,
             angle_tolerance_rad=tol,
@@ -155,6 +184,10 @@ class ToeOffState:
             joint_moments_n_m_kg=numbers("joint_moments_n_m_kg"),
             moment_tolerance_n_m_kg=numbers("moment_tolerance_n_m_kg"),
             n_toe_offs=int(n) if isinstance(n, int | float | str) else 0,
+            hat_lean_rad=number("hat_lean_rad"),
+            hat_lean_tolerance_rad=number("hat_lean_tolerance_rad"),
+            hat_rate_rad_s=number("hat_rate_rad_s"),
+            hat_rate_tolerance_rad_s=number("hat_rate_tolerance_rad_s"),
         )
 
     def angle_bounds(self) -> tuple[FloatArray, FloatArray]:
@@ -179,6 +212,22 @@ class ToeOffState:
         tol = np.asarray(self.moment_tolerance_n_m_kg, dtype=float) * mass_kg
         return ref - tol, ref + tol
 
+    def hat_lean_bounds(self) -> tuple[float, float] | None:
+        """Lower and upper HAT lean from upright at toe-off, rad; None when not held."""
+        if self.hat_lean_rad is None or self.hat_lean_tolerance_rad is None:
+            return None
+        return self.hat_lean_rad - self.hat_lean_tolerance_rad, (
+            self.hat_lean_rad + self.hat_lean_tolerance_rad
+        )
+
+    def hat_rate_bounds(self) -> tuple[float, float] | None:
+        """Lower and upper HAT angular rate at toe-off, rad/s; None when not held."""
+        if self.hat_rate_rad_s is None or self.hat_rate_tolerance_rad_s is None:
+            return None
+        return self.hat_rate_rad_s - self.hat_rate_tolerance_rad_s, (
+            self.hat_rate_rad_s + self.hat_rate_tolerance_rad_s
+        )
+
     def to_dict(self) -> dict[str, object]:
         def plain(values: tuple[float, ...] | None) -> list[float | str] | None:
             # JSON has no infinity: a free joint is written "inf"
@@ -186,6 +235,18 @@ class ToeOffState:
                 return None
             return [("inf" if math.isinf(v) else v) for v in values]
 
+        hat = {
+            key: getattr(self, key)
+            for key in (
+                "hat_lean_rad",
+                "hat_lean_tolerance_rad",
+                "hat_rate_rad_s",
+                "hat_rate_tolerance_rad_s",
+            )
+            # absent when not held: a state without a HAT box keeps its dict (and the
+            # cache keys made from it), since its problem is unchanged
+            if getattr(self, key) is not None
+        }
         return {
             "joint_angles_rad": list(self.joint_angles_rad),
             "angle_tolerance_rad": plain(self.angle_tolerance_rad),
@@ -195,4 +256,26 @@ class ToeOffState:
             "moment_tolerance_n_m_kg": plain(self.moment_tolerance_n_m_kg),
             "source": self.source,
             "n_toe_offs": self.n_toe_offs,
+            **hat,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class HatState:
+    """The HAT's lean from upright (rad, backward positive) and angular rate (rad/s) at
+    toe-off, each with its half-width (the seventh segment of thesis §3.3.1); the lean
+    may be absent (None: e.g. the pelvis alone gives the rate, not the trunk's lean)."""
+
+    lean_rad: float | None
+    lean_tolerance_rad: float | None
+    rate_rad_s: float | None
+    rate_tolerance_rad_s: float | None
+
+    def fields(self) -> dict[str, float | None]:
+        """The :class:`ToeOffState` fields this sets."""
+        return {
+            "hat_lean_rad": self.lean_rad,
+            "hat_lean_tolerance_rad": self.lean_tolerance_rad,
+            "hat_rate_rad_s": self.rate_rad_s,
+            "hat_rate_tolerance_rad_s": self.rate_tolerance_rad_s,
         }
