@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -245,28 +246,48 @@ def main(argv: list[str]) -> int:
 
     os.environ.setdefault("GAITFSR_CACHE_DIR", str(ROOT / "benchmarks" / "out" / "subject-fsr"))
     if argv[:1] == ["--sensitivity"]:
-        for rec in argv[1:] or DEFAULT:
-            sensitivity(rec)
+        # --sensitivity [RECORDING ...] [--only NAME ...]
+        rest = argv[1:]
+        only = rest[rest.index("--only") + 1 :] if "--only" in rest else []
+        recs = rest[: rest.index("--only")] if "--only" in rest else rest
+        for rec in recs or DEFAULT:
+            sensitivity(rec, only)
         return 0
     for rec in argv or DEFAULT:
         diagnose(rec)
     return 0
 
 
-def sensitivity(rec: str) -> None:
-    """The upper limit at the mean toe-off x_nd with one choice relaxed at a time."""
-    import math as m
+def own_swing_window_s(rec: str) -> tuple[float, float]:
+    """The recording's own swing times (toe-off to heel strike of the valid steps):
+    mean +/- 2 SD, s."""
+    from gaitfsr.assess import _read
+    from gaitfsr.mocap.steps import step_states
 
+    trial, _ = _read(SHARED / rec, None, None)
+    states = step_states(trial, height_m=trial.subject.height_m)
+    swing = np.array([s.heel_strike_time_s - s.toe_off_time_s for s in states.steps if s.valid])
+    mean, sd = float(np.mean(swing)), float(np.std(swing, ddof=1))
+    return max(0.05, mean - 2 * sd), mean + 2 * sd
+
+
+def sensitivity(rec: str, which: Sequence[str] = ()) -> None:
+    """The upper limit at the mean toe-off x_nd with one choice changed at a time
+    (``which``: the variants' names to run; all when empty)."""
     base = FSRFormulation()
+    window = own_swing_window_s(rec)
     variants = {
         "as assess": {},
         "HAT rate free": {"initial_hat_rate_max_rad_s": None},
         "HAT rate <= 1 rad/s": {"initial_hat_rate_max_rad_s": 1.0},
-        "HAT tilt <= 15 deg": {"hat_tilt_max_rad": m.radians(15.0)},
+        "HAT tilt <= 15 deg": {"hat_tilt_max_rad": math.radians(15.0)},
         "swing <= 1.2 s": {"duration_bounds_s": (0.3, 1.2)},
         "swing 0.3-0.5 s": {"duration_bounds_s": (0.3, 0.5)},
+        f"own swing window {window[0]:.2f}-{window[1]:.2f} s": {"duration_bounds_s": window},
     }
     for name, change in variants.items():
+        if which and not any(name.startswith(w) for w in which):
+            continue
         print(f"-- {name}")
         diagnose(rec, base.with_(**change), verbose=False)
 

@@ -6,8 +6,8 @@ subject metadata (treadmill_events, FunctionalWalk, PiG_Motion-FlatFoot-Full and
 walkNorm_NP1001-1004 in ``../shared/data``), three FSR sources:
 
 - the subject's own FSR (its height and mass, Winter's anthropometry, the grounded default
-  formulation) started from its **own toe-off state**, measured at the contralateral
-  toe-offs of the trial (``mocap/toe_off_state.py``);
+  formulation) started from its **own toe-off state** (joints and HAT), measured at the
+  contralateral toe-offs of the trial (``mocap/toe_off_state.py``, ``mocap/hat_state.py``);
 - the same with the **normative** toe-off state (``--toe-off default``);
 - the thesis's Tables 1-2 (``--fsr thesis``).
 
