@@ -23,12 +23,12 @@ RECORDINGS = (
     "overground/walkNorm_NP1004a05.c3d",
 )
 #: What the recordings reach (docs/measures.md, "The FSR on real steps": 83.6 % of 55
-#: toe-off states inside, 7.3 % of the steps leaving their ExFSR), held as a floor with
-#: room for one recording's steps to move with the machine's rounding (the normative
-#: toe-off state gives 65.5 %, the thesis's tables 0 %). The issue's goals are >= 90 %
-#: (not reached: the fastest walkers start their steps above what one swing can stop)
-#: and <= 20 % (thesis ch. 4: 11.1 %).
-INCLUSION_FLOOR_PCT = 75.0
+#: toe-off states inside, 9.1 % of the steps leaving their ExFSR), held as a regression
+#: floor two states below (the normative toe-off state gives 65.5 %, the thesis's tables
+#: 0 %). The issue's goals are >= 90 % (not reached: the fastest walkers start their steps
+#: above what one swing can stop; docs/fsr.md, "The upper limit at a real toe-off") and
+#: <= 20 % (thesis ch. 4: 11.1 %).
+INCLUSION_FLOOR_PCT = 80.0
 M_NEG_CEILING_PCT = 20.0
 
 
