@@ -1,7 +1,10 @@
 """Why a real toe-off state lies above its subject's computed upper limit (issue 14).
 
 Usage: ``python -m benchmarks.diagnose_upper_limit [RECORDING ...]`` (names under
-``../shared/data``; default: the two recordings whose steps start outside their FSR).
+``../shared/data``; default: the two recordings whose steps start outside their FSR), or
+``--sensitivity [RECORDING ...] [--only NAME ...]``: the same point with one choice
+changed at a time (trunk limits, swing-duration bounds, the recording's own swing times).
+docs/fsr.md, "The upper limit at a real toe-off", gives the figures.
 
 For each recording: the per-step toe-off states (x_nd, v_nd) as ``assess`` computes them,
 checked against the glossary's definition recomputed from the step's own COM and toe

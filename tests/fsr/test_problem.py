@@ -209,3 +209,30 @@ def test_a_measured_hat_box_replaces_the_trunk_defaults_at_toe_off(
     lo, hi = ocp.boundary_bounds
     rows = zip(lo, hi, strict=True)
     assert any(a == pytest.approx(-0.3) and b == pytest.approx(0.7) for a, b in rows)
+
+
+def test_a_start_on_the_hat_box_is_named_among_the_toe_off_bounds(
+    model: tuple[object, object],
+) -> None:
+    from types import SimpleNamespace
+
+    from gaitfsr.model.indices import Segment
+    from gaitfsr.model.toe_off import HatState
+
+    dyn, acts = model
+    base = FSRFormulation().toe_off
+    state = ToeOffState(
+        base.joint_angles_rad,
+        (math.inf,) * 6,  # joints free: only the HAT can be on a bound
+        "test",
+        **HatState(math.radians(-4.0), math.radians(3.0), 0.2, 0.5).fields(),  # type: ignore[arg-type]
+    )
+    form = FSRFormulation().with_(toe_off=state)
+    problem = FSRProblem(winter(), NO_PERTURBATION, Limit.UPPER, dyn, acts, form)  # type: ignore[arg-type]
+    x0 = np.zeros(20)
+    x0[int(Segment.HAT)] = math.pi / 2 + math.radians(-1.0)  # the box's backward end
+    x0[7 + int(Segment.HAT)] = -0.3  # the box's lowest rate
+    found = problem.active_toe_off_bounds(SimpleNamespace(x=x0[None, :]))  # type: ignore[arg-type]
+    assert found == ["HAT lean (upper)", "HAT rate (lower)"]
+    x0[7 + int(Segment.HAT)] = 0.1
+    assert problem.active_toe_off_bounds(SimpleNamespace(x=x0[None, :])) == ["HAT lean (upper)"]  # type: ignore[arg-type]

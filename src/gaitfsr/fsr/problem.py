@@ -322,6 +322,24 @@ def initial_hat_rate_bounds(form: FSRFormulation) -> tuple[float, float] | None:
     return None if w_hat is None else (-w_hat, w_hat)
 
 
+def _active_hat_bounds(
+    state: ToeOffState, q0: FloatArray, qd0: FloatArray, tol: float
+) -> list[str]:
+    """The toe-off state's HAT bounds (lean, rate) the initial state sits on."""
+    hat = int(Segment.HAT)
+    found = []
+    for what, value, bounds in (
+        ("HAT lean", float(q0[hat]) - math.pi / 2, state.hat_lean_bounds()),
+        ("HAT rate", float(qd0[hat]), state.hat_rate_bounds()),
+    ):
+        if bounds is None:
+            continue
+        for side, bound in zip(("lower", "upper"), bounds, strict=True):
+            if abs(value - bound) <= tol * max(1.0, abs(bound)):
+                found.append(f"{what} ({side})")
+    return found
+
+
 def base_expression(perturbation: Perturbation, t: Any, horizon_s: float = 3.0) -> Any:
     """The platform's base vector (6,) as a CasADi expression of time ``t`` (s).
 
@@ -605,7 +623,7 @@ class FSRProblem:
                         1.0, abs(bound)
                     ):
                         found.append(f"{j.name.lower().replace('_', ' ')} {what} ({side})")
-        return found
+        return found + _active_hat_bounds(state, q0, qd0, tol)
 
     def joint_speed_limits_rad_s(self) -> FloatArray:
         """Joint speed limits (6,): the formulation's, else the actuators' own."""
