@@ -57,7 +57,7 @@ def test_every_path_filters_through_filtering_lowpass(lowpass_calls: list[int], 
         detect_events(trial, EventMethod.KINEMATIC)
     elif path == "kinematics":
         kinematics_table(trial)
-    else:  # what gaitfsr.assess.assess_trial calls to turn the trial into steps
+    else:  # what gaitfsr.pipeline.assess.assess_trial calls to turn the trial into steps
         step_states(trial, method=EventMethod.KINEMATIC, height_m=SPEC.height_m)
     assert lowpass_calls and set(lowpass_calls) == {trial.n_frames}
 
