@@ -399,6 +399,34 @@ def solve_boundary_point_seeded(
     return point, origin
 
 
+def solve_chain_point(
+    nlp: HermiteSimpson | None,
+    problem: FSRProblem,
+    checks: PointChecks,
+    x_nd: float,
+    start: CollocationSolution | None,
+    seeded: bool = False,
+) -> tuple[FSRPoint, str | None]:
+    """One point of a limit's chain, as a region and a sweep task solve it.
+
+    ``infeasible`` by the pre-checks (``checks``, no solve); else from ``start`` (a solved
+    neighbour's solution) and then the guesses (:func:`solve_boundary_point`); with
+    ``seeded``, ``start`` is a seed from the unperturbed problem, solved beside the
+    guesses (:func:`solve_boundary_point_seeded`). Returns the point and, for a seeded
+    one, which start it kept (``"seed"`` or ``"guesses"``; :data:`ANCHOR_NOTES`).
+    """
+    t0 = time.perf_counter()
+    why = checks.infeasible_reason(x_nd)
+    if why is not None:
+        spent = 0.0 if checks.gravity else time.perf_counter() - t0
+        return FSRPoint(x_nd, problem.limit, PointStatus.INFEASIBLE, why, solve_time_s=spent), None
+    assert nlp is not None  # only a gravity violation leaves a chain without its NLP
+    if seeded and start is not None:
+        return solve_boundary_point_seeded(problem, x_nd, start, nlp=nlp)
+    point, _ = _solve_point(nlp, problem, x_nd, start)
+    return point, None
+
+
 #: What a perturbed region's first point says about its two starts (``points.csv`` too).
 ANCHOR_NOTES = {
     "seed": "; first point: from the unperturbed solution (more extreme than from the guesses)",
@@ -459,25 +487,17 @@ class LimitChain:
             seed = _unperturbed_anchor(body, limit, form, xs[order[0]], n_intervals, options)
         for i in order:
             x_nd = xs[i]
-            t0 = time.perf_counter()
-            why = checks.infeasible_reason(x_nd)
-            if why is not None:
-                spent = 0.0 if checks.gravity else time.perf_counter() - t0
-                point = FSRPoint(x_nd, limit, PointStatus.INFEASIBLE, why, solve_time_s=spent)
-            else:
-                # warm start from the nearest solved position (the sweep walks outward
-                # on both sides, so the last solution may lie on the other side)
-                near = min(solved, key=lambda v: abs(v - x_nd), default=None)
-                start = solved[near] if near is not None else None
-                if start is None and seed is not None:
-                    point, origin = solve_boundary_point_seeded(problem, x_nd, seed, nlp=nlp)
-                    point = replace(point, message=point.message + ANCHOR_NOTES[origin])
-                    sol = point.trajectory if point.status is PointStatus.SOLVED else None
-                    seed = None
-                else:
-                    point, sol = _solve_point(nlp, problem, x_nd, start)
-                if sol is not None:
-                    solved[x_nd] = sol
+            # warm start from the nearest solved position (the sweep walks outward on both
+            # sides, so the last solution may lie on the other side); the first, from the seed
+            near = min(solved, key=lambda v: abs(v - x_nd), default=None)
+            start = solved[near] if near is not None else seed
+            seeded = near is None and seed is not None
+            point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded)
+            if origin is not None:
+                point = replace(point, message=point.message + ANCHOR_NOTES[origin])
+                seed = None
+            if point.status is PointStatus.SOLVED and point.trajectory is not None:
+                solved[x_nd] = point.trajectory
             points.append(point)
             if progress is not None:
                 progress(point)

@@ -482,8 +482,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     from gaitfsr.fsr.points.body_model import body_model
     from gaitfsr.fsr.points.policy import (
         point_checks,
-        solve_boundary_point,
-        solve_boundary_point_seeded,
+        solve_chain_point,
     )
     from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
@@ -523,11 +522,8 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     if why is not None:
         return Outcome(PointStatus.INFEASIBLE, {}, why)
     start = solution_from_warm_arrays(warm) if warm is not None else None
-    origin: str | None = None
-    if start is not None and spec.get(STARTS) == SEED_AND_GUESSES:
-        point, origin = solve_boundary_point_seeded(problem, x_nd, start, n_intervals, ipopt, nlp)
-    else:
-        point = solve_boundary_point(problem, x_nd, n_intervals, ipopt, nlp=nlp, start=start)
+    seeded = spec.get(STARTS) == SEED_AND_GUESSES
+    point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded)
     result: dict[str, Any] = {
         "solve_time_s": point.solve_time_s,
         "iterations": point.iterations,
