@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-import pytest
-
 TOOL = Path(__file__).parents[1] / "tools" / "import_contract.py"
 PACKAGE = Path(__file__).parents[1] / "src" / "gaitfsr"
 
@@ -154,12 +152,6 @@ def test_the_command_exits_1_and_names_each_violation(tmp_path: Path) -> None:
     assert "2 violations" in done.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the fsr/ and mocap/+measures/ restructurings (branches r-fsr, r-mocap) remove "
-    "the remaining cycles, back-arrows and unexplained lazy imports; the lead removes "
-    "this mark after merging them",
-)
 def test_the_package_keeps_its_import_contract() -> None:
     violations = contract.check(PACKAGE)
     assert violations == [], "\n".join(str(v) for v in violations)

@@ -83,14 +83,23 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-from gaitfsr.fsr.points.policy import gravity_reason
+from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
+from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND, gravity_reason
+from gaitfsr.fsr.points.result import FSRPoint, FSRResult
 from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.points.status import PointStatus as RegionStatus
+from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
+from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 from gaitfsr.fsr.sweep.executors import Outcome
+from gaitfsr.model import actuators as act
+from gaitfsr.model import contact as con
 from gaitfsr.model.anthropometry import BodyParameters
+from gaitfsr.model.dynamics import SwingModel, compile_function
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.kinematics import N_BASE, base_vector
 from gaitfsr.model.perturbation import Perturbation
+from gaitfsr.model.simulate import BatchSimulator, ControlMode
 from gaitfsr.units import G
 
 FloatArray = npt.NDArray[np.float64]
@@ -384,10 +393,6 @@ class SwingEvaluator:
         settings: GASettings,
         soft_contact: bool,
     ) -> None:
-        from gaitfsr.model import actuators as act
-        from gaitfsr.model import contact as con
-        from gaitfsr.model.dynamics import SwingModel, compile_function
-        from gaitfsr.model.simulate import BatchSimulator, ControlMode
 
         self.body = body
         self.perturbation = perturbation
@@ -529,7 +534,6 @@ class SwingEvaluator:
         ramped linearly over ``duration_s`` to the mirrored posture (hips swapped, swing
         knee as the stance knee), and the excitations that inverse dynamics says drive
         that ramp (active torque / its maximum, clipped to [-1, 1])."""
-        from gaitfsr.model import actuators as act
 
         lo, hi = self.bounds()
         z = 0.5 * (lo + hi)
@@ -822,7 +826,6 @@ class EvolutionaryPoint:
 
 def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> SwingLimits:
     """The bounds of the collocation formulation (``fsr/ocp/problem.py``), shared with the GA."""
-    from gaitfsr.model import actuators as act
 
     rom = act.range_of_motion(body)
     # a free joint of the toe-off state (inf) is searched within its range of motion
@@ -843,7 +846,6 @@ def swing_limits_from_formulation(body: BodyParameters, formulation: Any) -> Swi
 
 def default_swing_limits(body: BodyParameters) -> SwingLimits:
     """The thesis's GA searched the literal reading (its initial rates free)."""
-    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL
 
     return swing_limits_from_formulation(body, THESIS_LITERAL)
 
@@ -1140,7 +1142,6 @@ def _evaluate_padded(
 
 def solve_point_spec(spec: Mapping[str, Any]) -> Outcome:
     """The sweep's task function for ``solver = evolutionary`` (``fsr/sweep/engine.py``)."""
-    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     body = body_from_spec(spec["body"])
     perturbation = perturbation_from_spec(spec["perturbation"])
@@ -1174,11 +1175,6 @@ def compute_fsr_evolutionary(
     Eq. 3.5 fits, the inputs); ``formulation`` (an ``FSRFormulation``) supplies the shared
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """
-    from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
-    from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND
-    from gaitfsr.fsr.points.result import FSRPoint, FSRResult
-    from gaitfsr.fsr.points.status import PointStatus as RegionStatus
-    from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
 
     form = formulation or THESIS_LITERAL
     s = settings or GASettings()

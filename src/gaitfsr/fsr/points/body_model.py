@@ -14,7 +14,12 @@ import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.problem import FSRFormulation, StanceHeel
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
+from gaitfsr.model import actuators as act
+from gaitfsr.model import contact as con
+from gaitfsr.model.actuators import activation_rate, passive_torques
 from gaitfsr.model.anthropometry import BodyParameters
+from gaitfsr.model.backend import CASADI
+from gaitfsr.model.dynamics import SwingModel
 from gaitfsr.model.perturbation import Perturbation
 
 FloatArray = npt.NDArray[np.float64]
@@ -81,8 +86,6 @@ class ModelActuators:
         return c(surface.peak_torque_nm) * angle * velocity
 
     def torque(self, a: Any, phi: Any, phid: Any) -> Any:
-        from gaitfsr.model.actuators import passive_torques
-        from gaitfsr.model.backend import CASADI
 
         eps = self.smoothing.activation
         a_pos = 0.5 * (a + ca.sqrt(a * a + eps * eps))
@@ -92,8 +95,6 @@ class ModelActuators:
         return a_pos * t_pos - a_neg * t_neg + passive_torques(phi, phid, self.params, xp=CASADI)
 
     def activation_rate(self, u: Any, a: Any) -> Any:
-        from gaitfsr.model.actuators import activation_rate
-        from gaitfsr.model.backend import CASADI
 
         return activation_rate(u, a, self.params, xp=CASADI)
 
@@ -112,14 +113,10 @@ def body_model(
     With ``StanceHeel.BODY_MODEL`` the contact elements of Eq. A1-A2 are on; with the
     rigid heel they are off (the heel's unilateral support is then part of the NLP).
     """
-    from gaitfsr.model import actuators as act
-    from gaitfsr.model.dynamics import SwingModel
 
     params = act.actuator_parameters(body)
     contact = None
     if formulation.stance_heel is StanceHeel.BODY_MODEL:
-        from gaitfsr.model import contact as con
-
         contact = con.contact_parameters(body)
     model = SwingModel(body, contact=contact, pivot_xy_m=perturbation.pivot_xy_m)
     rom = act.range_of_motion(body)

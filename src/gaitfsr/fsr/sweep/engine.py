@@ -22,14 +22,28 @@ from pathlib import Path
 from typing import Any
 
 from gaitfsr.errors import InputError, Interrupted
-from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
+from gaitfsr.fsr.evolutionary import GASettings
+from gaitfsr.fsr.evolutionary import solve_point_spec as solve_evolutionary
+from gaitfsr.fsr.ocp.collocation import (
+    HermiteSimpson,
+    SolverOptions,
+    solution_from_warm_arrays,
+    warm_arrays,
+)
+from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
+from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit, ReactionConstraint
+from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
 from gaitfsr.fsr.points.audit import more_extreme
+from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
 from gaitfsr.fsr.points.policy import (
     ANCHOR_NOTES,
+    DEFAULT_N_INTERVALS,
     DEFAULT_POSITIONS_ND,
     REFINE_ROUNDS,
+    point_checks,
     refinement_pairs,
+    solve_chain_point,
 )
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_model, fit_region_limit
@@ -44,6 +58,8 @@ from gaitfsr.fsr.sweep.cache import (
 from gaitfsr.fsr.sweep.conditions import (
     Condition,
     ContactMode,
+    body_from_spec,
+    perturbation_from_spec,
     perturbation_spec,
 )
 from gaitfsr.fsr.sweep.executors import Outcome, RunSummary, TaskExecutor, TaskFunction, run_tasks
@@ -417,8 +433,6 @@ def solve_point(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) 
     """
     solver = SolverName(spec["solver"])
     if solver is SolverName.EVOLUTIONARY:
-        from gaitfsr.fsr.evolutionary import solve_point_spec as solve_evolutionary
-
         outcome: Outcome = solve_evolutionary(spec)
         return outcome
     return _solve_collocation(spec, warm)
@@ -436,9 +450,6 @@ def collocation_options(
     that a change of any choice, or of any default, changes every key.
     """
     from dataclasses import asdict
-
-    from gaitfsr.fsr.ocp.collocation import SolverOptions
-    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
 
     form = (formulation or FSRFormulation()).to_dict()
     form.pop("toe_reaction")
@@ -470,21 +481,6 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
     outcome, for the points that start from it.
     """
-    from gaitfsr.fsr.ocp.collocation import (
-        HermiteSimpson,
-        SolverOptions,
-        solution_from_warm_arrays,
-        warm_arrays,
-    )
-    from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
-    from gaitfsr.fsr.ocp.problem import FSRProblem, ReactionConstraint
-    from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
-    from gaitfsr.fsr.points.body_model import body_model
-    from gaitfsr.fsr.points.policy import (
-        point_checks,
-        solve_chain_point,
-    )
-    from gaitfsr.fsr.sweep.conditions import body_from_spec, perturbation_from_spec
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value
@@ -833,7 +829,6 @@ def default_solver_options(
                 "a formulation file applies to the collocation solver only; the "
                 "evolutionary sweep solves the thesis's penalty cost with its own bounds"
             )
-        from gaitfsr.fsr.evolutionary import GASettings
 
         options: dict[str, Any] = GASettings().to_dict()
         return options
