@@ -239,6 +239,9 @@ class _PoolThatBreaksOnSecondSubmit:
     def __exit__(self, *exc: object) -> None:
         return None
 
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        return None
+
     def submit(self, fn: Any, *args: Any) -> Future[Any]:
         type(self).submits += 1
         if type(self).submits == 2:
@@ -251,9 +254,10 @@ class _PoolThatBreaksOnSecondSubmit:
 def test_a_pool_broken_at_submission_loses_no_trial(
     study: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import gaitfsr.pipeline.cohort as cohort_run
+    import gaitfsr.fsr.sweep.executors as executors
 
-    monkeypatch.setattr(cohort_run, "ProcessPoolExecutor", _PoolThatBreaksOnSecondSubmit)
+    # the cohort's trials run on the one crash-handling pool (WorkerPool)
+    monkeypatch.setattr(executors.cf, "ProcessPoolExecutor", _PoolThatBreaksOnSecondSubmit)
     rows = [r for r in read_manifest(study) if r.participant != "bad"]
     run = run_trials(rows, tmp_path / "out", fake_assess, workers=2)
     assert [r.row.key for r in run.records] == [r.key for r in rows]

@@ -24,13 +24,10 @@ from __future__ import annotations
 import csv
 import json
 import math
-import multiprocessing
 import os
 import re
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from enum import Enum
 from functools import partial
@@ -39,7 +36,7 @@ from typing import Any
 
 from gaitfsr.errors import GaitfsrError, InputError, Interrupted
 from gaitfsr.fsr.ocp.problem import FSRFormulation
-from gaitfsr.interrupts import ignore_sigint, terminate_workers
+from gaitfsr.fsr.sweep.executors import WorkerPool
 from gaitfsr.jsonio import atomic_write_text, require_writable
 from gaitfsr.measures.cohort import (
     MIN_PARTICIPANTS,
@@ -429,62 +426,17 @@ def _run_pool(
 ) -> None:
     """Keep at most ``n_workers`` trials in flight; survive a worker that dies.
 
-    When a worker dies the pool breaks and every trial in flight with it is lost; those
-    are re-run one at a time in a fresh single-worker pool, so that only the trial that
-    really crashes is recorded as failed, and the rest of the queue goes on in a new pool.
-    Workers start by ``forkserver`` (not ``fork``): the parent runs a progress-bar thread,
-    and forking a threaded process can deadlock. They ignore Ctrl-C, and are terminated
-    when it comes here (:mod:`gaitfsr.interrupts`).
+    The one crash-handling pool (:class:`~gaitfsr.fsr.sweep.executors.WorkerPool`): when a
+    worker dies, the trials in flight with it are re-run one at a time, so that only the
+    trial that really crashes is recorded as failed (``_crash_record``), and the queue goes
+    on in a fresh pool. Workers start by ``forkserver`` (the parent runs a progress-bar
+    thread, and forking a threaded process can deadlock), ignore Ctrl-C, and are
+    terminated when it comes here (:mod:`gaitfsr.interrupts`).
     """
-    context = multiprocessing.get_context("forkserver")
-    queue = list(reversed(pending))
-    while queue:
-        in_flight: dict[Future[TrialRecord], ManifestRow] = {}
-        suspects: list[ManifestRow] = []
-        with ProcessPoolExecutor(
-            max_workers=n_workers, mp_context=context, initializer=ignore_sigint
-        ) as pool:
-            try:
-                while (queue or in_flight) and not suspects:
-                    while queue and len(in_flight) < n_workers:
-                        row = queue[-1]
-                        try:
-                            future = pool.submit(_run_one, fn, row, record_path(out, row).parent)
-                        except BrokenProcessPool:
-                            # a worker died since the last wait(): the row stays queued for
-                            # the next pool; the trials in flight are sorted out below
-                            break
-                        queue.pop()
-                        in_flight[future] = row
-                    if not in_flight:  # the pool broke with nothing in flight: start a new one
-                        break
-                    done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        row = in_flight.pop(future)
-                        try:
-                            finish(future.result())
-                        except BrokenProcessPool:
-                            suspects.append(row)
-            except KeyboardInterrupt:
-                terminate_workers(pool)  # else leaving the pool waits for the trials in flight
-                raise
-        for future, row in in_flight.items():  # all done now: the pool has shut down
-            if not future.cancelled() and future.exception() is None:
-                finish(future.result())
-            else:
-                suspects.append(row)
-        for row in suspects:
-            with ProcessPoolExecutor(
-                max_workers=1, mp_context=context, initializer=ignore_sigint
-            ) as single:
-                try:
-                    future = single.submit(_run_one, fn, row, record_path(out, row).parent)
-                    finish(future.result())
-                except BrokenProcessPool:
-                    finish(_crash_record(row))
-                except KeyboardInterrupt:
-                    terminate_workers(single)
-                    raise
+    calls = [(_run_one, fn, row, record_path(out, row).parent) for row in pending]
+    with WorkerPool(n_workers) as pool:
+        for _call, record in pool.run(calls, on_crash=lambda call, _exc: _crash_record(call[2])):
+            finish(record)
 
 
 # ---------------------------------------------------------------------------------------
