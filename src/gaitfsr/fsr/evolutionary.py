@@ -100,9 +100,8 @@ from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.kinematics import N_BASE, base_vector
 from gaitfsr.model.perturbation import Perturbation
 from gaitfsr.model.simulate import BatchSimulator, ControlMode
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
-
-FloatArray = npt.NDArray[np.float64]
 
 NQ, NJ = N_COORDINATES, N_JOINTS
 N_STATE = 2 * NQ + NJ

@@ -19,7 +19,6 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.collocation import SolverOptions
@@ -40,8 +39,7 @@ from gaitfsr.fsr.sweep.executors import Call, WorkerPool, process_context
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 def compute_fsr(

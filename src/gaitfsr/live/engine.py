@@ -24,11 +24,11 @@ Causality, and what each choice costs in latency (docs/guide-live.md):
   on a window from its toe-off (less a filter margin) to now.
 
 Missing data: a frame index that jumps marks the skipped frames as dropped (NaN), as a
-marker gap is; ``bridge_gaps`` fills runs up to ``max_gap_s`` (0.1 s) as offline and a
-step that overlaps a longer run is invalid with the reason (stream outage or marker
-gap). Events within ``edge_s`` after a long gap are ignored (the filter restarts there).
-An outage longer than the buffer restarts the buffer; the step it interrupted is
-reported invalid.
+marker gap is; the one signal path (``mocap.filtering.smooth``) fills runs up to
+``max_gap_s`` (0.1 s) as offline and a step that overlaps a longer run is invalid with
+the reason (stream outage or marker gap). Events within ``edge_s`` after a long gap are
+ignored (the filter restarts there). An outage longer than the buffer restarts the
+buffer; the step it interrupted is reported invalid.
 """
 
 from __future__ import annotations
@@ -60,9 +60,8 @@ from gaitfsr.mocap.steps import (
 )
 from gaitfsr.pipeline.assess import relabel
 from gaitfsr.pipeline.outputs import step_rows
+from gaitfsr.types import FloatArray
 from gaitfsr.units import Normalization
-
-FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)

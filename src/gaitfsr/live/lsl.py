@@ -38,8 +38,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: liblsl settings that keep discovery and data on the loopback interface.
 LOOPBACK_CONFIG = """\

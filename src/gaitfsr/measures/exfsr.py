@@ -37,8 +37,8 @@ from gaitfsr.mocap.states import (
     segment_min,
     split_usable,
 )
+from gaitfsr.types import FloatArray
 
-FloatArray = npt.NDArray[np.float64]
 Curve = PolynomialLimit | EnvelopeLimit
 LimitsFor = FSRLimits | Callable[[PerturbationCondition], FSRLimits]
 

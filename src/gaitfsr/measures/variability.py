@@ -21,8 +21,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.states import ExcludedStep, Side, StepStates, split_usable
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: The fewest strides a variability statistic is computed from.
 MIN_STRIDES = 3

@@ -28,9 +28,8 @@ from gaitfsr.mocap.states import (
     segment_min,
     split_usable,
 )
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G, Normalization
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Greater-trochanter height as a fraction of body height (Winter 2009, Fig. 4.1).
 TROCHANTER_HEIGHT_FRACTION = 0.530

@@ -51,9 +51,7 @@ from gaitfsr.mocap.io.trial import Event, ForcePlate, Trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, MarkerSet, detect_preset, pick, pick_group
 from gaitfsr.mocap.platform import platform_markers
 from gaitfsr.mocap.rigid import cluster_frames
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
+from gaitfsr.types import BoolArray, FloatArray
 
 HEEL_STRIKE = "heel_strike"
 TOE_OFF = "toe_off"

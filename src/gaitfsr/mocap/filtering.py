@@ -33,9 +33,7 @@ from scipy.signal import butter, filtfilt, find_peaks, welch
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.io.trial import Trial
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
+from gaitfsr.types import BoolArray, FloatArray
 
 #: Longest gap (s) that is interpolated (Howarth & Callaghan 2010).
 MAX_GAP_S = 0.1

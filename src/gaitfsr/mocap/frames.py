@@ -28,13 +28,11 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import PRESETS, MarkerSet, detect_preset, pick, pick_group
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Net horizontal pelvis travel above which a trial is overground (m).
 OVERGROUND_MIN_DISPLACEMENT_M = 1.0

@@ -27,11 +27,9 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.model.toe_off import HatState
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Fewest toe-offs a HAT box is pooled from (as the joints').
 MIN_TOE_OFFS = 3

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import ComEstimate, ComMethod, estimate_com
@@ -38,8 +37,7 @@ from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, detect_preset
 from gaitfsr.mocap.platform import MotionReference, trial_platform_motion
 from gaitfsr.mocap.rigid import FootPoints, foot_points
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 SCHEMA_VERSION = 1
 

@@ -21,7 +21,6 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import welch_spectrum
@@ -31,9 +30,7 @@ from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.rigid import MIN_MARKERS, cluster_frames
 from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
+from gaitfsr.types import BoolArray, FloatArray
 
 
 @dataclass(frozen=True, slots=True)

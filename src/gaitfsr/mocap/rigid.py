@@ -26,9 +26,7 @@ import numpy.typing as npt
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import MarkerSet, ToePointMethod, pick
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
+from gaitfsr.types import BoolArray, FloatArray
 
 #: Fewest markers that fix a rigid pose.
 MIN_MARKERS = 3

@@ -25,9 +25,8 @@ from gaitfsr.model.perturbation import (
     require_amplitude_m,
     require_frequency_hz,
 )
+from gaitfsr.types import FloatArray
 from gaitfsr.units import Normalization
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Fewer samples than this make a step invalid (a trajectory needs a shape).
 MIN_SAMPLES_PER_STEP = 5

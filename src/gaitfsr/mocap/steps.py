@@ -26,7 +26,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive
 from gaitfsr.mocap.com import estimate_com
@@ -49,10 +48,8 @@ from gaitfsr.mocap.markersets import (
 from gaitfsr.mocap.platform import platform_cluster, platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
 from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
+from gaitfsr.types import BoolArray, FloatArray
 from gaitfsr.units import Normalization
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
 
 #: Hip (greater trochanter) height as a fraction of body height, Winter (2009) Fig. 4.1:
 #: the XCOM pendulum length when the file gives no leg length.

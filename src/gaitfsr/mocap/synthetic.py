@@ -42,7 +42,6 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
-import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
 from gaitfsr.errors import InputError, require_in_range
@@ -57,9 +56,8 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     Sinusoid,
 )
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
-
-FloatArray = npt.NDArray[np.float64]
 
 SIDES = ("left", "right")
 

@@ -50,7 +50,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.com import hip_joint_centres
@@ -63,8 +62,7 @@ from gaitfsr.mocap.markersets import PLUG_IN_GAIT, MarkerSet, pick, pick_group
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.toe_off import ToeOffState
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: The box is the mean +/- this many standard deviations of the pooled toe-offs.
 BOX_SDS = 2.0

@@ -33,14 +33,12 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive
 from gaitfsr.model.anthropometry import BodyParameters, StrengthProfile
 from gaitfsr.model.backend import NUMPY, Ops
 from gaitfsr.model.indices import Joint
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Gravity of Anderson et al.'s normalization of C1 (torque / (m g H)), m/s^2.
 ANDERSON_GRAVITY_M_S2 = 9.81

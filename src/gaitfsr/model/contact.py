@@ -24,14 +24,12 @@ from enum import Enum
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.model.anthropometry import BodyParameters, FootGeometry
 from gaitfsr.model.backend import NUMPY, Ops
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Eq. A1: exponent of the spring term, 1/m (thesis Appendix A).
 THESIS_DECAY_PER_M = 1150.0

@@ -61,9 +61,8 @@ from gaitfsr.model.kinematics import (
     points_function,
     whole_body_com,
 )
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
-
-FloatArray = npt.NDArray[np.float64]
 
 #: State layout of :meth:`SwingModel.state_derivative`: x = [q (7), qd (7), a (6)].
 N_STATE = 2 * N_COORDINATES + N_JOINTS

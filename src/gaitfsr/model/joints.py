@@ -28,8 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Joint, Segment
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 def _joint_matrix() -> tuple[FloatArray, FloatArray]:

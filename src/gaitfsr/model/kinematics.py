@@ -25,14 +25,12 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_COORDINATES, Joint, Segment
 from gaitfsr.model.perturbation import BaseMotion
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Number of entries of the base vector ``[y_b, yd_b, ydd_b, phi_b, phid_b, phidd_b]``.
 N_BASE = 6

@@ -30,9 +30,8 @@ import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
 from gaitfsr.errors import InputError
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
-
-FloatArray = npt.NDArray[np.float64]
 
 #: The largest perturbation accepted as input (half-amplitudes, the thesis's "±").
 #: Source: the thesis's conditions (§3.3.1, Table 1) reach ±15 cm, ±10° and 3 Hz; these

@@ -33,8 +33,7 @@ from gaitfsr.model.dynamics import N_MECH_STATE, N_STATE, NumericFunction, Swing
 from gaitfsr.model.indices import N_COORDINATES, N_JOINTS, Segment
 from gaitfsr.model.kinematics import N_BASE, base_vector
 from gaitfsr.model.perturbation import NO_PERTURBATION, Axis, Perturbation
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: A control law: time (s) and state -> joint torques (N m) or excitations (6,).
 Control = Callable[[float, FloatArray], npt.ArrayLike]

@@ -47,8 +47,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.interrupts import call_interruptibly
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: IPOPT return statuses that count as a solution (the second after max_iter stalls).
 SOLVED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")

@@ -42,7 +42,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.fsr.ocp.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
@@ -55,9 +54,9 @@ from gaitfsr.model.kinematics import base_vector
 from gaitfsr.model.normative import packaged_normative_toe_off
 from gaitfsr.model.perturbation import Axis, Perturbation
 from gaitfsr.model.toe_off import ToeOffState
+from gaitfsr.types import FloatArray
 from gaitfsr.units import G
 
-FloatArray = npt.NDArray[np.float64]
 #: Common-subexpression elimination for the functions the NLP differentiates (fewer
 #: operations in their Jacobians and Hessians; the values are the same).
 _CSE = {"cse": True}

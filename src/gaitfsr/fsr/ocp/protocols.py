@@ -10,10 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
-import numpy as np
-import numpy.typing as npt
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 class SwingDynamics(Protocol):

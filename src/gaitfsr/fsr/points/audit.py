@@ -18,9 +18,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.problem import Limit
-
-FloatArray = npt.NDArray[np.float64]
-BoolArray = npt.NDArray[np.bool_]
+from gaitfsr.types import BoolArray, FloatArray
 
 #: Default tolerance, v_nd: the 90th percentile of the start dependence measured over the
 #: thesis sweep (0.029, docs/sweeps.md), rounded up.

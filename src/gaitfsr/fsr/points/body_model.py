@@ -10,7 +10,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.problem import FSRFormulation, StanceHeel
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
@@ -21,8 +20,7 @@ from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.backend import CASADI
 from gaitfsr.model.dynamics import SwingModel
 from gaitfsr.model.perturbation import Perturbation
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,7 +25,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
@@ -51,9 +50,6 @@ from gaitfsr.interrupts import call_interruptibly
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
 from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation
-
-FloatArray = npt.NDArray[np.float64]
-
 
 #: The thesis's grid (Fig. 7): x_nd from -2.25 to 0 in steps of 0.25.
 DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(v) for v in np.linspace(-2.25, 0.0, 10))

@@ -9,14 +9,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.collocation import CollocationSolution
 from gaitfsr.fsr.ocp.problem import NQ, FSRProblem, base_expression
 from gaitfsr.fsr.points.body_model import softplus
 from gaitfsr.model.indices import N_JOINTS
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 @dataclass(frozen=True, slots=True)

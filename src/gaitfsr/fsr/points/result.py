@@ -14,16 +14,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.fsr.ocp.collocation import CollocationSolution
 from gaitfsr.fsr.ocp.problem import Limit
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
-
-FloatArray = npt.NDArray[np.float64]
-
+from gaitfsr.types import FloatArray
 
 SCHEMA_VERSION = "gaitfsr.fsr-result/1"
 

@@ -25,8 +25,7 @@ import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.limit import Limit
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 
 @dataclass(frozen=True, slots=True)

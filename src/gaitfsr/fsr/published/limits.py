@@ -28,8 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Newton polishing steps applied to the closed-form cubic roots.
 _NEWTON_STEPS = 3

@@ -42,8 +42,7 @@ from gaitfsr.fsr.sweep.engine import (
 )
 from gaitfsr.fsr.sweep.executors import TaskExecutor, TaskFunction
 from gaitfsr.model.perturbation import PerturbationKind
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Default phases at toe-off, degrees: eight, 45 degrees apart.
 DEFAULT_PHASES_DEG: tuple[float, ...] = tuple(float(p) for p in range(0, 360, 45))

@@ -54,7 +54,6 @@ from enum import Enum
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError, InputWarning
 from gaitfsr.mocap.io.c3d_format import C3DLayout, check_c3d_structure, read_c3d_arrays
@@ -69,6 +68,7 @@ from gaitfsr.mocap.io.trial import (
     check_trial_file,
 )
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
+from gaitfsr.types import FloatArray
 
 __all__ = [
     "Backend",
@@ -79,8 +79,6 @@ __all__ = [
     "plate_wrench_from_analogs",
     "read_trial",
 ]
-
-FloatArray = npt.NDArray[np.float64]
 
 #: Event labels that are heel strikes / toe-offs (Vicon Nexus; the walkNorm files' m/e).
 HEEL_STRIKE_LABELS = frozenset({"foot strike", "mfs", "efs", "heel strike", "fs", "hs"})

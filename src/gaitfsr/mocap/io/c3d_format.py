@@ -28,8 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 _BLOCK = 512
 _U16_MAX = 65535

@@ -13,11 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
 from gaitfsr.errors import InputError
-
-FloatArray = npt.NDArray[np.float64]
+from gaitfsr.types import FloatArray
 
 #: Metres per unit of ``POINT:UNITS`` (C3D User Guide, the POINT group; TRC Units).
 UNIT_TO_M: Mapping[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 1e-1, "m": 1.0}
