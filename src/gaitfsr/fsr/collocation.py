@@ -37,7 +37,7 @@ import math
 import os
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +56,8 @@ SOLVED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 MAX_ITER_STATUS = "Maximum_Iterations_Exceeded"
 #: IPOPT return statuses that mean the constraints cannot be met (locally).
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected",)
+#: The NLP solvers a boundary point can be solved with (:attr:`SolverOptions.nlp_solver`).
+NLP_SOLVERS = ("ipopt", "fatrop")
 
 
 @dataclass(frozen=True, slots=True)
@@ -177,12 +179,56 @@ class SolverOptions:
     jit: bool = False
     jit_flags: str = "-O1"
     print_level: int = 0
+    #: The NLP solver of a boundary point (:data:`NLP_SOLVERS`): ``"ipopt"`` factorizes
+    #: the whole KKT system (MUMPS); ``"fatrop"`` solves the same NLP stated stage by
+    #: stage with a Riccati recursion (:mod:`gaitfsr.fsr.stagewise`; docs/fsr.md).
+    nlp_solver: str = "ipopt"
+    #: FATROP's initial barrier parameter in warm starts. FATROP takes no multipliers, so
+    #: its warm starts are primal; over six warm starts 1e-4 took the fewest iterations
+    #: of 1e-6 to 0.1 (docs/fsr.md, "FATROP").
+    fatrop_warm_start_mu_init: float = 1e-4
 
     def __post_init__(self) -> None:
         for name in ("max_iter", "warm_start_max_iter"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise InputError(f"SolverOptions.{name} must be an integer >= 1, got {value!r}")
+        if self.nlp_solver not in NLP_SOLVERS:
+            raise InputError(
+                f"SolverOptions.nlp_solver must be one of {', '.join(NLP_SOLVERS)}, "
+                f"got {self.nlp_solver!r}"
+            )
+
+    def fatrop_options(self, warm: bool, max_iter: int | None = None) -> dict[str, Any]:
+        """FATROP's options: IPOPT's equivalents where FATROP has them."""
+        opts: dict[str, Any] = {
+            "tol": self.tol,
+            "constr_viol_tol": self.constr_viol_tol,
+            "tol_acceptable": self.acceptable_tol,
+            "acceptable_iter": self.acceptable_iter,
+            "max_iter": self.max_iter if max_iter is None else max_iter,
+            "print_level": self.print_level,
+        }
+        if warm:
+            opts |= {
+                "mu_init": self.fatrop_warm_start_mu_init,
+                "bound_push": self.warm_start_bound_push,
+                "bound_frac": self.warm_start_bound_push,
+                "max_soc": self.warm_start_max_soc,
+            }
+        else:
+            opts["mu_init"] = self.cold_mu_init
+        return opts
+
+    def to_spec(self) -> dict[str, Any]:
+        """The settings a cache key holds. The solver choice's own fields appear only
+        when the solver is not IPOPT, so that IPOPT's keys are those of before the choice
+        existed (no cached point is invalidated by it)."""
+        spec = asdict(self)
+        if self.nlp_solver == "ipopt":
+            for name in _SOLVER_CHOICE_FIELDS:
+                spec.pop(name)
+        return spec
 
     def ipopt_options(self, warm: bool, max_iter: int | None = None) -> dict[str, Any]:
         opts: dict[str, Any] = {
@@ -215,6 +261,9 @@ class SolverOptions:
             opts["mu_init"] = self.cold_mu_init
         return opts
 
+
+#: Fields of :class:`SolverOptions` that exist for the choice of NLP solver.
+_SOLVER_CHOICE_FIELDS = ("nlp_solver", "fatrop_warm_start_mu_init")
 
 #: CasADi's bundled OpenBLAS, which IPOPT's MUMPS calls for its dense kernels.
 _CASADI_OPENBLAS = "libcasadi-tp-openblas.so.0"
@@ -383,6 +432,9 @@ class HermiteSimpson:
     piecewise linear): free midpoint controls let a solution chatter between knots and
     midpoints, which the collocation conditions cannot see.
     """
+
+    #: How a point's messages name this solver.
+    solver_name = "IPOPT"
 
     def __init__(
         self,
