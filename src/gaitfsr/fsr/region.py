@@ -30,7 +30,6 @@ from gaitfsr.fsr.audit import more_extreme, suspect_points
 from gaitfsr.fsr.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
-    HermiteSimpson,
     SolverOptions,
 )
 from gaitfsr.fsr.fit import LimitFit, fit_region_limit
@@ -45,6 +44,7 @@ from gaitfsr.fsr.problem import (
     base_expression,
 )
 from gaitfsr.fsr.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.stagewise import PointNLP, StagewiseHermiteSimpson, build_nlp
 from gaitfsr.interrupts import call_interruptibly, ignore_sigint, terminate_workers
 from gaitfsr.jsonio import atomic_write_text, to_json, to_plain
 from gaitfsr.model.anthropometry import BodyParameters
@@ -322,7 +322,7 @@ def _gravity_reason(problem: FSRProblem) -> str | None:
 
 
 def _solve_point(
-    nlp: HermiteSimpson,
+    nlp: PointNLP,
     problem: FSRProblem,
     x_nd: float,
     neighbour: CollocationSolution | None,
@@ -334,6 +334,9 @@ def _solve_point(
     A neighbour's start that used up its budget is resumed, from where it stopped, with
     the rest of ``max_iter`` when no other start solves: so the budget only reorders the
     starts, and a point the neighbour's start would have solved is not lost.
+
+    With FATROP, a start it does not solve is solved by IPOPT from the same start with
+    the same budget (the same NLP), before the next start; the message says so.
     """
     budget = nlp.options.max_iter
     cap = min(nlp.options.warm_start_max_iter, budget)
@@ -349,6 +352,9 @@ def _solve_point(
     iters = 0
     stalled: CollocationSolution | None = None
     note = ""
+    fallback = nlp.reference if isinstance(nlp, StagewiseHermiteSimpson) else None
+    unsolved: list[str] = []  # FATROP's statuses where IPOPT took over
+    by_ipopt: list[CollocationSolution] = []
 
     def attempt(start: Any, max_iter: int) -> CollocationSolution:
         nonlocal total, cpu, iters
@@ -356,6 +362,13 @@ def _solve_point(
         total += sol.solve_time_s
         cpu += sol.solve_cpu_s
         iters += sol.iterations
+        if fallback is not None and not sol.success:
+            unsolved.append(sol.status)
+            sol = fallback.solve([x_nd], start, max_iter=max_iter)
+            by_ipopt.append(sol)
+            total += sol.solve_time_s
+            cpu += sol.solve_cpu_s
+            iters += sol.iterations
         return sol
 
     solution: CollocationSolution | None = None
@@ -374,6 +387,8 @@ def _solve_point(
             solution = sol
             note = f" (the neighbour's start, resumed after {cap} iterations)"
     if solution is not None:
+        if any(sol is solution for sol in by_ipopt):
+            note += f"; solved by IPOPT (FATROP: {unsolved[-1]} from the same start)"
         report = nlp.constraint_report(solution)
         on_bounds = problem.active_toe_off_bounds(solution)
         if on_bounds:
@@ -397,12 +412,15 @@ def _solve_point(
     assert verdict is not None
     status = PointStatus.INFEASIBLE if verdict.infeasible else PointStatus.FAILED
     n_starts = len(starts) + (stalled is not None)
+    said = f"IPOPT: {verdict.status} (after {n_starts} starts)"
+    if fallback is not None:
+        said += f"; FATROP before it from each start: {', '.join(unsolved)}"
     return (
         FSRPoint(
             x_nd=x_nd,
             limit=problem.limit,
             status=status,
-            message=f"IPOPT: {verdict.status} (after {n_starts} starts)",
+            message=said,
             solve_time_s=total,
             iterations=iters,
             cpu_time_s=cpu,
@@ -416,7 +434,7 @@ REFINE_ROUNDS = 6
 
 
 def _refine_suspects(
-    nlp: HermiteSimpson,
+    nlp: PointNLP,
     problem: FSRProblem,
     points: list[FSRPoint],
     solved: dict[float, CollocationSolution],
@@ -500,10 +518,10 @@ def solve_boundary_point(
     n_intervals: int = DEFAULT_N_INTERVALS,
     options: SolverOptions | None = None,
     start: CollocationSolution | None = None,
-    nlp: HermiteSimpson | None = None,
+    nlp: PointNLP | None = None,
 ) -> FSRPoint:
     """One boundary point (no reach pre-check): from ``start`` if given, else guesses."""
-    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    solver = nlp or build_nlp(problem.build(), n_intervals, options)
     point, _ = _solve_point(solver, problem, float(x_nd), start)
     return point
 
@@ -514,7 +532,7 @@ def solve_boundary_point_seeded(
     seed: CollocationSolution,
     n_intervals: int = DEFAULT_N_INTERVALS,
     options: SolverOptions | None = None,
-    nlp: HermiteSimpson | None = None,
+    nlp: PointNLP | None = None,
 ) -> tuple[FSRPoint, str]:
     """One boundary point solved twice, keeping the more extreme swing: from ``seed`` (the
     solution of a related problem, e.g. the unperturbed one at the same x_nd and limit)
@@ -525,7 +543,7 @@ def solve_boundary_point_seeded(
     and iterations of both solves) and which start it came from: ``"seed"`` or
     ``"guesses"``. Where neither solves, the guesses' status and message stand.
     """
-    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    solver = nlp or build_nlp(problem.build(), n_intervals, options)
     x = float(x_nd)
     seeded, _ = _solve_point(solver, problem, x, seed, guesses=False)
     guessed, _ = _solve_point(solver, problem, x, None)
@@ -618,7 +636,12 @@ def compute_fsr(
         "n_intervals": n_intervals,
         "refine": refine,
         "seed_anchors": seeding,
-        "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
+        "solver": {
+            "tol": options.tol,
+            "max_iter": options.max_iter,
+            "jit": options.jit,
+            "nlp_solver": options.nlp_solver,
+        },
         "actuators": built[1].source,
         "toe_reaction": form.toe_reaction.value,
         "n_joints": N_JOINTS,
@@ -654,7 +677,7 @@ class _LimitJob:
         problem = FSRProblem(body, perturbation, limit, dyn, act, form)
         reason = _gravity_reason(problem)
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
-        nlp = HermiteSimpson(problem.build(), n_intervals, options)
+        nlp = build_nlp(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
         order = sweep_order(xs)
         seed: CollocationSolution | None = None

@@ -440,8 +440,6 @@ def collocation_options(
     from each condition, so its ``toe_reaction`` is dropped); it is recorded whole, so
     that a change of any choice, or of any default, changes every key.
     """
-    from dataclasses import asdict
-
     from gaitfsr.fsr.collocation import SolverOptions
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS
 
@@ -449,7 +447,7 @@ def collocation_options(
     form.pop("toe_reaction")
     return {
         "n_intervals": DEFAULT_N_INTERVALS if n_intervals is None else int(n_intervals),
-        "ipopt": asdict(SolverOptions(**dict(ipopt or {}))),
+        "ipopt": SolverOptions(**dict(ipopt or {})).to_spec(),
         "formulation": form,
     }
 
@@ -476,7 +474,6 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     outcome, for the points that start from it.
     """
     from gaitfsr.fsr.collocation import (
-        HermiteSimpson,
         SolverOptions,
         solution_from_warm_arrays,
         warm_arrays,
@@ -491,6 +488,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         solve_boundary_point,
         solve_boundary_point_seeded,
     )
+    from gaitfsr.fsr.stagewise import build_nlp
 
     options = dict(spec["solver_options"])
     soft = spec["contact"] == ContactMode.SOFT.value
@@ -519,7 +517,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         )
         reason = None if soft else _gravity_reason(perturbation, form.duration_bounds_s[1])
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
-        nlp = None if reason else HermiteSimpson(problem.build(), n_intervals, ipopt)
+        nlp = None if reason else build_nlp(problem.build(), n_intervals, ipopt)
         entry = (problem, nlp, reach, reason)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
@@ -860,11 +858,14 @@ def write_outputs(result: SweepResult, out_dir: Path) -> dict[str, Path]:
 
 
 def default_solver_options(
-    solver: SolverName, formulation: FSRFormulation | None = None
+    solver: SolverName, formulation: FSRFormulation | None = None, nlp_solver: str = "ipopt"
 ) -> dict[str, Any]:
     """The solver settings a sweep records in every key (JSON-able); ``formulation``
-    (collocation only) replaces the default modelling choices."""
+    and ``nlp_solver`` (collocation only) replace the default modelling choices and the
+    default NLP solver."""
     if solver is SolverName.EVOLUTIONARY:
+        if nlp_solver != "ipopt":
+            raise InputError("--nlp-solver applies to the collocation solver only")
         if formulation is not None:
             raise InputError(
                 "a formulation file applies to the collocation solver only; the "
@@ -874,4 +875,4 @@ def default_solver_options(
 
         options: dict[str, Any] = GASettings().to_dict()
         return options
-    return collocation_options(formulation=formulation)
+    return collocation_options(formulation=formulation, ipopt={"nlp_solver": nlp_solver})
