@@ -538,6 +538,7 @@ def limits_resolver(
     strength: str,
     formulation: FSRFormulation | None = None,
     toe_off: ToeOffState | None = None,
+    nlp_solver: str = "ipopt",
 ) -> tuple[Callable[[PerturbationCondition], FSRLimits], str]:
     """The FSR of a step's condition for the chosen source, and the source's name.
 
@@ -545,7 +546,7 @@ def limits_resolver(
     it (``fsr/computed_source.py``) at each step's condition; ``subject``: the subject's
     own FSR at the whole trial's condition (one collocation solve, cached), under
     ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
-    own toe-off box).
+    own toe-off box), each point solved by ``nlp_solver``.
     """
     from gaitfsr.fsr.tables import TABLE2_SOURCE
     from gaitfsr.measures.trial_measures import limits_for_condition
@@ -553,7 +554,9 @@ def limits_resolver(
     if spec.choice is FSRChoice.SUBJECT:
         height, mass = trial.subject.height_m, trial.subject.mass_kg
         assert height is not None and mass is not None  # resolved by _read
-        fixed = subject_limits(height, mass, strength, platform.condition, formulation, toe_off)
+        fixed = subject_limits(
+            height, mass, strength, platform.condition, formulation, toe_off, nlp_solver
+        )
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
     cache: dict[PerturbationCondition, FSRLimits] = {}
@@ -594,16 +597,21 @@ def subject_fsr_key(
     perturbation: Perturbation,
     formulation: FSRFormulation,
     toe_off: ToeOffState | None,
+    nlp_solver: str = "ipopt",
 ) -> dict[str, Any]:
     """What a cached subject FSR depends on: version, body, perturbation, every
-    modelling choice of the formulation, and the toe-off state its swings start from."""
-    return {
+    modelling choice of the formulation, the toe-off state its swings start from, and
+    the NLP solver when it is not IPOPT (so that IPOPT's keys stay as they were)."""
+    key = {
         "version": SUBJECT_FSR_VERSION,
         "body": body,
         "perturbation": perturbation.to_dict(),
         "formulation": formulation.to_dict(),
         "toe_off": None if toe_off is None else toe_off.to_dict(),
     }
+    if nlp_solver != "ipopt":
+        key["nlp_solver"] = nlp_solver
+    return key
 
 
 def subject_limits(
@@ -613,6 +621,7 @@ def subject_limits(
     condition: PerturbationCondition,
     formulation: FSRFormulation | None = None,
     toe_off: ToeOffState | None = None,
+    nlp_solver: str = "ipopt",
 ) -> FSRLimits:
     """The subject's own FSR (``--fsr subject``): collocation, fitted by Eq. 3.5, cached.
 
@@ -620,17 +629,20 @@ def subject_limits(
     strength profile; the perturbation is the whole trial's detected condition (one FSR
     for every step); ``formulation`` (default: ``FSRFormulation()``) holds the modelling
     choices, and ``toe_off`` (a measured :class:`ToeOffState`) replaces its toe-off box;
-    None keeps the formulation's own, and the result's warnings say so. A cached result
-    is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
-    toe-off state) is unchanged.
+    None keeps the formulation's own, and the result's warnings say so. ``nlp_solver``
+    (:attr:`~gaitfsr.fsr.collocation.SolverOptions.nlp_solver`) solves each point. A
+    cached result is reused when :func:`subject_fsr_key` (version, body, perturbation,
+    formulation, toe-off state, solver) is unchanged.
     """
+    from gaitfsr.fsr.collocation import SolverOptions
     from gaitfsr.fsr.limits import PolynomialLimit
     from gaitfsr.model.anthropometry import winter
 
     body = winter(height_m, mass_kg, strength)
     perturbation = _perturbation_of(condition)
     effective = formulation_with_toe_off(load_formulation_spec(formulation), toe_off)
-    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off)
+    options = SolverOptions(nlp_solver=nlp_solver)  # an unknown name fails before any solve
+    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off, nlp_solver)
     key = hashlib.sha256(to_json(key_data).encode()).hexdigest()[:20]
     path = _cache_dir() / f"{key}.json"
     cached: dict[str, Any] | None = None
@@ -642,7 +654,7 @@ def subject_limits(
     if cached is None:
         from gaitfsr.fsr.region import compute_fsr
 
-        result = compute_fsr(body, perturbation, formulation=effective)
+        result = compute_fsr(body, perturbation, formulation=effective, solver=options)
         solved = {lim.value: result.solved(lim) for lim in (Limit.LOWER, Limit.UPPER)}
         missing = [name for name, (x, _) in solved.items() if x.size < 3]
         if missing:
@@ -728,6 +740,7 @@ def assess_trial(
     formulation: str | Path | FSRFormulation | None = None,
     toe_off: str | ToeOffChoice | ToeOffState = ToeOffChoice.MEASURED,
     perturbation: PerturbationCondition | None = None,
+    nlp_solver: str = "ipopt",
 ) -> AssessmentResult:
     """Assess one trial (see the module docstring); write the outputs when ``out_dir``.
 
@@ -742,8 +755,9 @@ def assess_trial(
     file or an ``FSRFormulation``, default ``FSRFormulation()``. ``toe_off`` (``--fsr
     subject`` only): ``measured`` (at the toe-offs that start this trial's steps),
     ``default`` (the formulation's own box), or a :class:`ToeOffState` measured elsewhere
-    (the cohort's per-participant state). ``progress`` is called with the name of each
-    stage as it starts.
+    (the cohort's per-participant state). ``nlp_solver`` (``--fsr subject`` only): the
+    NLP solver of its boundary points, ``ipopt`` or ``fatrop`` (docs/fsr.md). ``progress``
+    is called with the name of each stage as it starts.
     Raises :class:`InputError` for a bad path, missing height/mass, unknown markers or
     FSR folder; :class:`ComputationError` when a computation cannot be done.
     """
@@ -827,7 +841,9 @@ def assess_trial(
         elif toe_off_choice is ToeOffChoice.MEASURED:
             state, notes = measure_trials_toe_off([trial], events=[steps_toe_offs(states)])
             warnings.extend(notes)
-    limits_of, source_name = limits_resolver(spec, trial, platform, strength, form, state)
+    limits_of, source_name = limits_resolver(
+        spec, trial, platform, strength, form, state, nlp_solver
+    )
     measures = compute_trial_measures(states, limits=limits_of)
     measures = replace(measures, fsr_source=source_name)
     if platform.note:
@@ -859,6 +875,7 @@ def assess_trial(
             if state is not None
             else {"source": "the formulation's default toe-off box"}
         )
+        summary["fsr_source"]["nlp_solver"] = nlp_solver
     rows = step_rows(states, measures)
     files: dict[str, Path] = {}
     replaced: tuple[Path, ...] = ()
@@ -909,6 +926,7 @@ def assess_for_cohort(
     formulation: FSRFormulation | None = None,
     toe_off: ToeOffChoice = ToeOffChoice.MEASURED,
     toe_off_states: Mapping[str, ToeOffState | None] | None = None,
+    nlp_solver: str = "ipopt",
 ) -> dict[str, Any]:
     """The cohort runner's per-trial function: assess into ``trial_dir``, return scalars.
 
@@ -930,5 +948,6 @@ def assess_for_cohort(
         formulation=formulation if fsr.choice is FSRChoice.SUBJECT else None,
         toe_off=choice,
         perturbation=row.perturbation,
+        nlp_solver=nlp_solver,
     )
     return dict(result.summary.get("cohort_values", {}))

@@ -604,20 +604,22 @@ def run_cohort(
     on_done: Callable[[TrialRecord], None] | None = None,
     formulation: str | Path | None = None,
     toe_off: str = "measured",
+    nlp_solver: str = "ipopt",
 ) -> CohortResult:
     """``gaitfsr cohort``: validate the manifest, assess every trial, write the tables.
 
     ``fn`` defaults to :func:`gaitfsr.assess.assess_for_cohort` with the given ``fsr``.
     With ``fsr="subject"``: ``formulation`` (a formulation file) holds the modelling
     choices, and ``toe_off="measured"`` measures each participant's toe-off state once,
-    pooled over all of that participant's trials (``default``: the formulation's box).
-    A saved trial record is reused only if made with the same settings.
+    pooled over all of that participant's trials (``default``: the formulation's box),
+    and ``nlp_solver`` solves its points. A saved trial record is reused only if made with
+    the same settings.
     """
     rows = read_manifest(manifest)
     notes: list[str] = []
     settings: Settings | None = None
     if fn is None:
-        fn, settings = _assess_function(rows, fsr, formulation, toe_off, notes)
+        fn, settings = _assess_function(rows, fsr, formulation, toe_off, notes, nlp_solver)
     out = require_writable(Path(out_dir), "--out", folder=True)
     if on_start is not None:
         on_start(len(rows))
@@ -651,6 +653,7 @@ def _assess_function(
     formulation: str | Path | None,
     toe_off: str,
     notes: list[str],
+    nlp_solver: str = "ipopt",
 ) -> tuple[TrialFunction, Settings]:
     """The real pipeline's per-trial function and the settings its records depend on;
     ``notes`` gets the toe-off measurement's warnings."""
@@ -694,16 +697,20 @@ def _assess_function(
         formulation=form,
         toe_off=choice,
         toe_off_states=states,
+        nlp_solver=nlp_solver,
     )
 
     def settings(row: ManifestRow) -> dict[str, Any]:
         state = states.get(row.participant)
-        return {
+        out = {
             "fsr": spec.label,
             "formulation": None if form is None else form.to_dict(),
             "toe_off": choice.value,
             "toe_off_state": None if state is None else state.to_dict(),
         }
+        if subject and nlp_solver != "ipopt":  # IPOPT's records stay reusable
+            out["nlp_solver"] = nlp_solver
+        return out
 
     return fn, settings
 

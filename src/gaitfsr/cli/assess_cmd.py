@@ -22,7 +22,7 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import add_json_flag, add_nlp_solver_flag, emit_json
 from gaitfsr.errors import EXIT_OK, GaitfsrError
 from gaitfsr.jsonio import require_writable
 from gaitfsr.mocap.events import EventMethod
@@ -190,6 +190,7 @@ def add_subject_fsr_options(parser: argparse.ArgumentParser, whose: str) -> None
         "default: the formulation's own toe-off box. Without leg markers, or with fewer "
         "than 3 toe-offs, the default box is kept and a warning says so",
     )
+    add_nlp_solver_flag(parser, "with --fsr subject: ")
 
 
 def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -258,6 +259,7 @@ def run_assess(args: argparse.Namespace) -> int:
                     progress=stage,
                     formulation=args.formulation,
                     toe_off=args.toe_off,
+                    nlp_solver=args.nlp_solver,
                 )
             except GaitfsrError as exc:
                 if len(trials) == 1:
@@ -313,6 +315,7 @@ def run_cohort(args: argparse.Namespace) -> int:
             on_done=on_done,
             formulation=args.formulation,
             toe_off=args.toe_off,
+            nlp_solver=args.nlp_solver,
         )
     if args.json:
         emit_json(result.to_dict())

@@ -36,6 +36,22 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
 
 
+#: ``fsr.collocation.NLP_SOLVERS``, written out so that the CLI starts without CasADi.
+NLP_SOLVER_CHOICES = ("ipopt", "fatrop")
+
+
+def add_nlp_solver_flag(parser: argparse.ArgumentParser, applies: str = "") -> None:
+    """``--nlp-solver ipopt|fatrop``: the NLP solver of each boundary point."""
+    parser.add_argument(
+        "--nlp-solver",
+        choices=NLP_SOLVER_CHOICES,
+        default="ipopt",
+        help=f"{applies}the NLP solver of each boundary point: ipopt (default) or fatrop "
+        "(the same NLP stage by stage; a point it cannot solve falls back to IPOPT, and "
+        "its message says so; docs/fsr.md)",
+    )
+
+
 def add_body_options(parser: argparse.ArgumentParser, required: bool = False) -> None:
     parser.add_argument(
         "--height",

@@ -11,7 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cli.common import add_body_options, add_json_flag, emit_json, parse_range
+from gaitfsr.cli.common import (
+    add_body_options,
+    add_json_flag,
+    add_nlp_solver_flag,
+    emit_json,
+    parse_range,
+)
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
 from gaitfsr.model.anthropometry import (
@@ -132,6 +138,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="collocation (default) or evolutionary: the thesis's GA on forward simulation "
         "(fsr/evolutionary.py; slow, for comparison)",
     )
+    add_nlp_solver_flag(p, "collocation: ")
     p.add_argument("--out", default=None, help="write the result to FILE (.json or .npz)")
     add_json_flag(p)
     p.set_defaults(func=run)
@@ -181,6 +188,7 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 
 def run(args: argparse.Namespace) -> int:
+    from gaitfsr.fsr.collocation import SolverOptions
     from gaitfsr.fsr.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, FSRPoint, compute_fsr
 
@@ -256,6 +264,7 @@ def run(args: argparse.Namespace) -> int:
                     refine=not args.no_refine,
                     seed_anchors=not args.no_seed_anchors,
                     workers=workers,
+                    solver=SolverOptions(nlp_solver=args.nlp_solver),
                 )
     except KeyboardInterrupt as exc:
         # the region is written whole or not at all: a rerun is the resume

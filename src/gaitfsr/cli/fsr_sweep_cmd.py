@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from gaitfsr.cli.common import add_json_flag, emit_json, parse_range
+from gaitfsr.cli.common import add_json_flag, add_nlp_solver_flag, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
 from gaitfsr.fsr.cache import PointCache, PointStatus
 from gaitfsr.fsr.conditions import resolve_conditions
@@ -65,6 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "fsr compute; its toe_reaction is ignored: each condition's contact decides). "
         "Part of every cache key",
     )
+    add_nlp_solver_flag(p, "collocation: ")
     p.add_argument(
         "--cold-starts",
         action="store_true",
@@ -117,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     settings = SweepSettings(
         positions_nd=positions,
         solver=solver,
-        solver_options=default_solver_options(solver, formulation),
+        solver_options=default_solver_options(solver, formulation, args.nlp_solver),
         warm_starts=not args.cold_starts,
         refine=not args.no_refine,
         seed_anchors=not args.no_seed_anchors,
