@@ -7,7 +7,8 @@ thesis's Table 2 (f = A = 0) limits over x_nd in [-2, -1]. Beside the times: the
 IPOPT iterations (the same on any machine) and the CPU time per iteration (the machine's
 speed; it varied by 20 % between runs of identical work here). Their targets split the
 issue's 45 s: 2,250 iterations at 20 ms each. It also writes the region
-(``benchmarks/out/fsr_unperturbed.json``) and the Fig. 7-like figure next to it.
+(``benchmarks/out/fsr_unperturbed.json``) and the Fig. 7-like figure next to it. Then
+IPOPT and FATROP side by side (``benchmarks/fsr_solvers.py``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import Result
+from benchmarks.fsr_solvers import compare
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -158,6 +160,8 @@ def run() -> list[Result]:
             20.0,
             True,
         ),
+        # IPOPT and FATROP side by side, the default region above reused as IPOPT's
+        *compare(body, (result, region_s, region_cpu_s)),
     ]
 
 
