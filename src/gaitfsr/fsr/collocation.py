@@ -144,7 +144,7 @@ class SolverOptions:
     ``tol`` and ``constr_viol_tol`` are IPOPT's own (on the scaled problem). Warm
     starts reuse primal and dual values with ``warm_start_mu_init`` as the initial
     barrier parameter. ``jit`` compiles the NLP's functions to C with the system
-    compiler (``jit_flags``), the speed-up the feasibility check pointed to.
+    compiler (``jit_flags``) once per problem, cached on disk (:mod:`gaitfsr.fsr.codegen`).
     ``single_thread`` asks the linear algebra under IPOPT for one thread (the KKT systems
     are small; threads only spin on a shared machine, and a process pool already uses
     every core): :func:`single_thread_blas`, before the first solver is built.
@@ -290,6 +290,18 @@ def single_thread_blas() -> bool:
     except (OSError, AttributeError):
         return False  # another platform's build: the variables are all there is
     return True
+
+
+def make_nlpsol(
+    name: str, plugin: str, nlp: dict[str, Any], opts: dict[str, Any], options: SolverOptions
+) -> ca.Function:
+    """``ca.nlpsol``, or with ``options.jit`` its functions compiled and cached on disk
+    (:mod:`gaitfsr.fsr.codegen`; the interpreter where no C compiler exists)."""
+    if not options.jit:
+        return ca.nlpsol(name, plugin, nlp, opts)
+    from gaitfsr.fsr.codegen import compiled_nlpsol
+
+    return compiled_nlpsol(name, plugin, nlp, opts, (options.jit_flags,))
 
 
 @dataclass(frozen=True, slots=True)
@@ -627,19 +639,11 @@ class HermiteSimpson:
                 "print_time": False,
                 "expand": self.options.expand,
             }
-            if self.options.jit:
-                opts.update(
-                    {
-                        "jit": True,
-                        "compiler": "shell",
-                        "jit_options": {"flags": [self.options.jit_flags], "verbose": False},
-                    }
-                )
             if self._solvers:
                 # the other solvers have the same NLP: reuse their derivative functions
                 # (building the exact Hessian is most of the ~1 s an nlpsol takes)
                 opts["cache"] = next(iter(self._solvers.values())).cache()
-            self._solvers[key] = ca.nlpsol("fsr_nlp", "ipopt", self._nlp, opts)
+            self._solvers[key] = make_nlpsol("fsr_nlp", "ipopt", self._nlp, opts, self.options)
         return self._solvers[key]
 
     def solve(

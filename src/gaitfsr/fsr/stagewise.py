@@ -58,6 +58,7 @@ from gaitfsr.fsr.collocation import (
     OptimalControlProblem,
     SolverOptions,
     _vec,
+    make_nlpsol,
     single_thread_blas,
 )
 from gaitfsr.interrupts import call_interruptibly
@@ -593,7 +594,9 @@ class StagewiseHermiteSimpson:
             }
             if self._solvers:  # the same NLP: reuse the derivative functions
                 opts["cache"] = next(iter(self._solvers.values())).cache()
-            self._solvers[key] = ca.nlpsol("fsr_nlp_fatrop", "fatrop", self._nlp, opts)
+            self._solvers[key] = make_nlpsol(
+                "fsr_nlp_fatrop", "fatrop", self._nlp, opts, self.options
+            )
         return self._solvers[key]
 
     def start_vector(self, p: FloatArray, start: InitialGuess | CollocationSolution) -> FloatArray:
