@@ -327,6 +327,7 @@ def _solve_point(
     x_nd: float,
     neighbour: CollocationSolution | None,
     guesses: bool = True,
+    attempts: list[tuple[Any, CollocationSolution]] | None = None,
 ) -> tuple[FSRPoint, CollocationSolution | None]:
     """One point from its starts in turn: the neighbour's solution (within
     ``warm_start_max_iter``), then the heuristic guesses; the first that solves stands.
@@ -337,6 +338,7 @@ def _solve_point(
 
     With FATROP, a start it does not solve is solved by IPOPT from the same start with
     the same budget (the same NLP), before the next start; the message says so.
+    ``attempts``, when given, receives each start and what ``nlp`` made of it.
     """
     budget = nlp.options.max_iter
     cap = min(nlp.options.warm_start_max_iter, budget)
@@ -359,6 +361,8 @@ def _solve_point(
     def attempt(start: Any, max_iter: int) -> CollocationSolution:
         nonlocal total, cpu, iters
         sol = nlp.solve([x_nd], start, max_iter=max_iter)
+        if attempts is not None:
+            attempts.append((start, sol))
         total += sol.solve_time_s
         cpu += sol.solve_cpu_s
         iters += sol.iterations
@@ -438,15 +442,18 @@ def _refine_suspects(
     problem: FSRProblem,
     points: list[FSRPoint],
     solved: dict[float, CollocationSolution],
+    tried: set[tuple[float, int]] | None = None,
 ) -> None:
     """Re-solve this limit's suspect points from their solved neighbours, in place.
 
     A point is replaced only by a solved, more extreme swing; its time and iterations
     include the extra solves either way, and its message says where the better start came
     from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
-    improved.
+    improved. ``tried`` holds the pairs (``(x_nd, id(solution))``) already solved to an
+    end: the same solver from the same start retraces the same iterations to the same
+    answer, so the chain's own warm starts are not repeated.
     """
-    tried: set[tuple[float, int]] = set()
+    tried = set() if tried is None else tried
     for _round in range(REFINE_ROUNDS):
         mine = sorted(
             (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
@@ -679,6 +686,7 @@ class _LimitJob:
         reach = (-math.inf, math.inf) if reason else reachable_range_nd(problem)
         nlp = build_nlp(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
+        tried: set[tuple[float, int]] = set()  # (x_nd, id(start)) solved to an end
         order = sweep_order(xs)
         seed: CollocationSolution | None = None
         if seeding and reason is None and reach[0] <= xs[order[0]] <= reach[1]:
@@ -708,14 +716,22 @@ class _LimitJob:
                     sol = point.trajectory if point.status is PointStatus.SOLVED else None
                     seed = None
                 else:
-                    point, sol = _solve_point(nlp, problem, x_nd, start)
+                    attempts: list[tuple[Any, CollocationSolution]] = []
+                    point, sol = _solve_point(nlp, problem, x_nd, start, attempts=attempts)
+                    # a neighbour's start that ended short of its budget cap is one the
+                    # refinement would only repeat
+                    tried |= {
+                        (x_nd, id(s0))
+                        for s0, out in attempts
+                        if s0 is start and out.status != MAX_ITER_STATUS
+                    }
                 if sol is not None:
                     solved[x_nd] = sol
             points.append(point)
             if progress is not None:
                 progress(point)
         if self.refine:
-            _refine_suspects(nlp, problem, points, solved)
+            _refine_suspects(nlp, problem, points, solved, tried)
         return points
 
 
