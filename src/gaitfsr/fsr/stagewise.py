@@ -590,7 +590,7 @@ class StagewiseHermiteSimpson:
                 **self._structure,
                 "fatrop": self.options.fatrop_options(warm, max_iter),
                 "print_time": False,
-                "expand": True,
+                "expand": self.options.expand,
             }
             if self._solvers:  # the same NLP: reuse the derivative functions
                 opts["cache"] = next(iter(self._solvers.values())).cache()
