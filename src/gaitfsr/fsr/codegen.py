@@ -30,8 +30,9 @@ import casadi as ca
 
 from gaitfsr.model.dynamics import cache_dir
 
-#: Flags of the compiled NLP functions: -O1 compiles a region's ~1.5 MB of C in seconds
-#: where -O2/-O3 take many times longer for little more speed (docs/fsr.md, "FATROP").
+#: Flags of the compiled NLP functions (``SolverOptions.jit_flags`` passes its own): gcc
+#: -O1 compiled an unexpanded boundary-point NLP (7.5 MB of C) in 31 s of CPU, -O0 in 10 s
+#: (docs/fsr.md, "FATROP and the speed levers").
 DEFAULT_FLAGS = ("-O1",)
 
 _warned: set[str] = set()
