@@ -185,7 +185,7 @@ class SolverOptions:
     nlp_solver: str = "ipopt"
     #: FATROP's initial barrier parameter in warm starts. FATROP takes no multipliers, so
     #: its warm starts are primal; over six warm starts 1e-4 took the fewest iterations
-    #: of 1e-6 to 0.1 (docs/fsr.md, "FATROP").
+    #: of 1e-6 to 0.1.
     fatrop_warm_start_mu_init: float = 1e-4
 
     def __post_init__(self) -> None:
