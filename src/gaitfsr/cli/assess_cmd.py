@@ -23,7 +23,7 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import add_json_flag, add_nlp_solver_flag, emit_json
 from gaitfsr.errors import EXIT_OK
 from gaitfsr.mocap.events import EventMethod
 
@@ -187,6 +187,7 @@ def add_subject_fsr_options(parser: argparse.ArgumentParser, whose: str) -> None
         "default: the formulation's own toe-off box. Without leg markers, or with fewer "
         "than 3 toe-offs, the default box is kept and a warning says so",
     )
+    add_nlp_solver_flag(parser, "with --fsr subject: ")
 
 
 def register_demo(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -246,6 +247,7 @@ def run_assess(args: argparse.Namespace) -> int:
             strength=args.strength,
             formulation=args.formulation,
             toe_off=args.toe_off,
+            nlp_solver=args.nlp_solver,
         )
     for result, out_dir in batch.results:
         if result.replaced:
@@ -293,6 +295,7 @@ def run_cohort(args: argparse.Namespace) -> int:
             on_done=on_done,
             formulation=args.formulation,
             toe_off=args.toe_off,
+            nlp_solver=args.nlp_solver,
         )
     if args.json:
         emit_json(result.to_dict())

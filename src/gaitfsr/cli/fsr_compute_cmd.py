@@ -11,7 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cli.common import add_body_options, add_json_flag, emit_json, parse_range
+from gaitfsr.cli.common import (
+    add_body_options,
+    add_json_flag,
+    add_nlp_solver_flag,
+    emit_json,
+    parse_range,
+)
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
 from gaitfsr.model.anthropometry import (
@@ -132,6 +138,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="collocation (default) or evolutionary: the thesis's GA on forward simulation "
         "(fsr/evolutionary.py; slow, for comparison)",
     )
+    add_nlp_solver_flag(p, "collocation: ")
     p.add_argument("--out", default=None, help="write the result to FILE (.json or .npz)")
     add_json_flag(p)
     p.set_defaults(func=run)
@@ -180,6 +187,7 @@ def perturbation_from_file(path: Path) -> Perturbation:
 
 def run(args: argparse.Namespace) -> int:
     # lazy: CasADi and the solvers load when the command runs (`gaitfsr --help` stays fast)
+    from gaitfsr.fsr.ocp.collocation import SolverOptions
     from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
     from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS
     from gaitfsr.fsr.points.result import FSRPoint
@@ -262,6 +270,7 @@ def run(args: argparse.Namespace) -> int:
                     refine=not args.no_refine,
                     seed_anchors=not args.no_seed_anchors,
                     workers=workers,
+                    solver=SolverOptions(nlp_solver=args.nlp_solver),
                 )
     except KeyboardInterrupt as exc:
         # the region is written whole or not at all: a rerun is the resume

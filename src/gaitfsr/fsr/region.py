@@ -111,7 +111,12 @@ def compute_fsr(
         "n_intervals": n_intervals,
         "refine": refine,
         "seed_anchors": seeding,
-        "solver": {"tol": options.tol, "max_iter": options.max_iter, "jit": options.jit},
+        "solver": {
+            "tol": options.tol,
+            "max_iter": options.max_iter,
+            "jit": options.jit,
+            "nlp_solver": options.nlp_solver,
+        },
         "actuators": built[1].source,
         "toe_reaction": form.toe_reaction.value,
         "n_joints": N_JOINTS,

@@ -288,6 +288,7 @@ def limits_resolver(
     strength: str,
     formulation: FSRFormulation | None = None,
     toe_off: ToeOffState | None = None,
+    nlp_solver: str = "ipopt",
 ) -> tuple[Callable[[PerturbationCondition], FSRLimits], str]:
     """The FSR of a step's condition for the chosen source, and the source's name.
 
@@ -295,12 +296,14 @@ def limits_resolver(
     it (``fsr/computed_source.py``) at each step's condition; ``subject``: the subject's
     own FSR at the whole trial's condition (one collocation solve, cached), under
     ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
-    own toe-off box).
+    own toe-off box), each point solved by ``nlp_solver``.
     """
     if spec.choice is FSRChoice.SUBJECT:
         height, mass = trial.subject.height_m, trial.subject.mass_kg
         assert height is not None and mass is not None  # resolved by _read
-        fixed = subject_limits(height, mass, strength, platform.condition, formulation, toe_off)
+        fixed = subject_limits(
+            height, mass, strength, platform.condition, formulation, toe_off, nlp_solver
+        )
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
     cache: dict[PerturbationCondition, FSRLimits] = {}
@@ -339,6 +342,7 @@ def assess_trial(
     formulation: str | Path | FSRFormulation | None = None,
     toe_off: str | ToeOffChoice | ToeOffState = ToeOffChoice.MEASURED,
     perturbation: PerturbationCondition | None = None,
+    nlp_solver: str = "ipopt",
 ) -> AssessmentResult:
     """Assess one trial (see the module docstring); write the outputs when ``out_dir``.
 
@@ -353,8 +357,9 @@ def assess_trial(
     file or an ``FSRFormulation``, default ``FSRFormulation()``. ``toe_off`` (``--fsr
     subject`` only): ``measured`` (at the toe-offs that start this trial's steps),
     ``default`` (the formulation's own box), or a :class:`ToeOffState` measured elsewhere
-    (the cohort's per-participant state). ``progress`` is called with the name of each
-    stage as it starts.
+    (the cohort's per-participant state). ``nlp_solver`` (``--fsr subject`` only): the
+    NLP solver of its boundary points, ``ipopt`` or ``fatrop`` (docs/fsr.md). ``progress``
+    is called with the name of each stage as it starts.
     Raises :class:`InputError` for a bad path, missing height/mass, unknown markers or
     FSR folder; :class:`ComputationError` when a computation cannot be done.
     """
@@ -418,7 +423,9 @@ def assess_trial(
         elif toe_off_choice is ToeOffChoice.MEASURED:
             state, notes = measure_trials_toe_off([trial], events=[steps_toe_offs(states)])
             warnings.extend(notes)
-    limits_of, source_name = limits_resolver(spec, trial, platform, strength, form, state)
+    limits_of, source_name = limits_resolver(
+        spec, trial, platform, strength, form, state, nlp_solver
+    )
     measures = compute_trial_measures(states, limits=limits_of)
     measures = replace(measures, fsr_source=source_name)
     if platform.note:
@@ -450,6 +457,7 @@ def assess_trial(
             if state is not None
             else {"source": "the formulation's default toe-off box"}
         )
+        summary["fsr_source"]["nlp_solver"] = nlp_solver
     rows = step_rows(states, measures)
     files: dict[str, Path] = {}
     replaced: tuple[Path, ...] = ()

@@ -71,16 +71,21 @@ def subject_fsr_key(
     perturbation: Perturbation,
     formulation: FSRFormulation,
     toe_off: ToeOffState | None,
+    nlp_solver: str = "ipopt",
 ) -> dict[str, Any]:
     """What a cached subject FSR depends on: version, body, perturbation, every
-    modelling choice of the formulation, and the toe-off state its swings start from."""
-    return {
+    modelling choice of the formulation, the toe-off state its swings start from, and
+    the NLP solver when it is not IPOPT (so that IPOPT's keys stay as they were)."""
+    key: dict[str, Any] = {
         "version": SUBJECT_FSR_VERSION,
         "body": body,
         "perturbation": perturbation.to_dict(),
         "formulation": formulation.to_dict(),
         "toe_off": None if toe_off is None else toe_off.to_dict(),
     }
+    if nlp_solver != "ipopt":
+        key["nlp_solver"] = nlp_solver
+    return key
 
 
 def subject_limits(
@@ -90,6 +95,7 @@ def subject_limits(
     condition: PerturbationCondition,
     formulation: FSRFormulation | None = None,
     toe_off: ToeOffState | None = None,
+    nlp_solver: str = "ipopt",
 ) -> FSRLimits:
     """The subject's own FSR (``--fsr subject``): collocation, fitted by Eq. 3.5, cached.
 
@@ -97,14 +103,19 @@ def subject_limits(
     strength profile; the perturbation is the whole trial's detected condition (one FSR
     for every step); ``formulation`` (default: ``FSRFormulation()``) holds the modelling
     choices, and ``toe_off`` (a measured :class:`ToeOffState`) replaces its toe-off box;
-    None keeps the formulation's own, and the result's warnings say so. A cached result
-    is reused when :func:`subject_fsr_key` (version, body, perturbation, formulation,
-    toe-off state) is unchanged.
+    None keeps the formulation's own, and the result's warnings say so. ``nlp_solver``
+    (:attr:`~gaitfsr.fsr.ocp.collocation.SolverOptions.nlp_solver`) solves each point. A
+    cached result is reused when :func:`subject_fsr_key` (version, body, perturbation,
+    formulation, toe-off state, solver) is unchanged.
     """
     body = winter(height_m, mass_kg, strength)
     perturbation = _perturbation_of(condition)
     effective = formulation_with_toe_off(load_formulation_spec(formulation), toe_off)
-    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off)
+    # lazy: the collocation engine (CasADi) loads only when a subject FSR is asked for
+    from gaitfsr.fsr.ocp.collocation import SolverOptions
+
+    options = SolverOptions(nlp_solver=nlp_solver)  # an unknown name fails before any solve
+    key_data = subject_fsr_key(body.to_dict(), perturbation, effective, toe_off, nlp_solver)
     key = hashlib.sha256(to_json(key_data).encode()).hexdigest()[:20]
     path = _cache_dir() / f"{key}.json"
     cached: dict[str, Any] | None = None
@@ -117,7 +128,7 @@ def subject_limits(
         # lazy: only --fsr subject solves, and fsr.region loads the collocation engine
         from gaitfsr.fsr import region
 
-        result = region.compute_fsr(body, perturbation, formulation=effective)
+        result = region.compute_fsr(body, perturbation, formulation=effective, solver=options)
         solved = {lim.value: result.solved(lim) for lim in (Limit.LOWER, Limit.UPPER)}
         missing = [name for name, (x, _) in solved.items() if x.size < 3]
         if missing:

@@ -29,7 +29,6 @@ import numpy as np
 from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
-    HermiteSimpson,
     SolverOptions,
 )
 from gaitfsr.fsr.ocp.problem import (
@@ -41,6 +40,7 @@ from gaitfsr.fsr.ocp.problem import (
     base_expression,
 )
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
+from gaitfsr.fsr.ocp.stagewise import PointNLP, StagewiseHermiteSimpson, build_nlp
 from gaitfsr.fsr.points.audit import more_extreme, suspect_points
 from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.fsr.points.grid import sweep_order
@@ -115,11 +115,12 @@ def problem_gravity_reason(problem: FSRProblem) -> str | None:
 
 
 def _solve_point(
-    nlp: HermiteSimpson,
+    nlp: PointNLP,
     problem: FSRProblem,
     x_nd: float,
     neighbour: CollocationSolution | None,
     guesses: bool = True,
+    attempts: list[tuple[Any, CollocationSolution]] | None = None,
 ) -> tuple[FSRPoint, CollocationSolution | None]:
     """One point from its starts in turn: the neighbour's solution (within
     ``warm_start_max_iter``), then the heuristic guesses; the first that solves stands.
@@ -127,6 +128,10 @@ def _solve_point(
     A neighbour's start that used up its budget is resumed, from where it stopped, with
     the rest of ``max_iter`` when no other start solves: so the budget only reorders the
     starts, and a point the neighbour's start would have solved is not lost.
+
+    With FATROP, a start it does not solve is solved by IPOPT from the same start with
+    the same budget (the same NLP), before the next start; the message says so.
+    ``attempts``, when given, receives each start and what ``nlp`` made of it.
     """
     budget = nlp.options.max_iter
     cap = min(nlp.options.warm_start_max_iter, budget)
@@ -142,13 +147,25 @@ def _solve_point(
     iters = 0
     stalled: CollocationSolution | None = None
     note = ""
+    fallback = nlp.reference if isinstance(nlp, StagewiseHermiteSimpson) else None
+    unsolved: list[str] = []  # FATROP's statuses where IPOPT took over
+    by_ipopt: list[CollocationSolution] = []
 
     def attempt(start: Any, max_iter: int) -> CollocationSolution:
         nonlocal total, cpu, iters
         sol = nlp.solve([x_nd], start, max_iter=max_iter)
+        if attempts is not None:
+            attempts.append((start, sol))
         total += sol.solve_time_s
         cpu += sol.solve_cpu_s
         iters += sol.iterations
+        if fallback is not None and not sol.success:
+            unsolved.append(sol.status)
+            sol = fallback.solve([x_nd], start, max_iter=max_iter)
+            by_ipopt.append(sol)
+            total += sol.solve_time_s
+            cpu += sol.solve_cpu_s
+            iters += sol.iterations
         return sol
 
     solution: CollocationSolution | None = None
@@ -167,6 +184,8 @@ def _solve_point(
             solution = sol
             note = f" (the neighbour's start, resumed after {cap} iterations)"
     if solution is not None:
+        if any(sol is solution for sol in by_ipopt):
+            note += f"; solved by IPOPT (FATROP: {unsolved[-1]} from the same start)"
         report = nlp.constraint_report(solution)
         on_bounds = problem.active_toe_off_bounds(solution)
         if on_bounds:
@@ -190,12 +209,15 @@ def _solve_point(
     assert verdict is not None
     status = PointStatus.INFEASIBLE if verdict.infeasible else PointStatus.FAILED
     n_starts = len(starts) + (stalled is not None)
+    said = f"IPOPT: {verdict.status} (after {n_starts} starts)"
+    if fallback is not None:
+        said += f"; FATROP before it from each start: {', '.join(unsolved)}"
     return (
         FSRPoint(
             x_nd=x_nd,
             limit=problem.limit,
             status=status,
-            message=f"IPOPT: {verdict.status} (after {n_starts} starts)",
+            message=said,
             solve_time_s=total,
             iterations=iters,
             cpu_time_s=cpu,
@@ -263,19 +285,22 @@ REFINE_ROUNDS = 6
 
 
 def _refine_suspects(
-    nlp: HermiteSimpson,
+    nlp: PointNLP,
     problem: FSRProblem,
     points: list[FSRPoint],
     solved: dict[float, CollocationSolution],
+    tried: set[tuple[float, int]] | None = None,
 ) -> None:
     """Re-solve this limit's suspect points from their solved neighbours, in place.
 
     A point is replaced only by a solved, more extreme swing; its time and iterations
     include the extra solves either way, and its message says where the better start came
     from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
-    improved.
+    improved. ``tried`` holds the pairs (``(x_nd, id(solution))``) already solved to an
+    end: the same solver from the same start retraces the same iterations to the same
+    answer, so the chain's own warm starts are not repeated.
     """
-    tried: set[tuple[float, int]] = set()
+    tried = set() if tried is None else tried
     for _round in range(REFINE_ROUNDS):
         mine = sorted(
             (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
@@ -349,10 +374,10 @@ def solve_boundary_point(
     n_intervals: int = DEFAULT_N_INTERVALS,
     options: SolverOptions | None = None,
     start: CollocationSolution | None = None,
-    nlp: HermiteSimpson | None = None,
+    nlp: PointNLP | None = None,
 ) -> FSRPoint:
     """One boundary point (no reach pre-check): from ``start`` if given, else guesses."""
-    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    solver = nlp or build_nlp(problem.build(), n_intervals, options)
     point, _ = _solve_point(solver, problem, float(x_nd), start)
     return point
 
@@ -363,7 +388,7 @@ def solve_boundary_point_seeded(
     seed: CollocationSolution,
     n_intervals: int = DEFAULT_N_INTERVALS,
     options: SolverOptions | None = None,
-    nlp: HermiteSimpson | None = None,
+    nlp: PointNLP | None = None,
 ) -> tuple[FSRPoint, str]:
     """One boundary point solved twice, keeping the more extreme swing: from ``seed`` (the
     solution of a related problem, e.g. the unperturbed one at the same x_nd and limit)
@@ -374,7 +399,7 @@ def solve_boundary_point_seeded(
     and iterations of both solves) and which start it came from: ``"seed"`` or
     ``"guesses"``. Where neither solves, the guesses' status and message stand.
     """
-    solver = nlp or HermiteSimpson(problem.build(), n_intervals, options or SolverOptions())
+    solver = nlp or build_nlp(problem.build(), n_intervals, options)
     x = float(x_nd)
     seeded, _ = _solve_point(solver, problem, x, seed, guesses=False)
     guessed, _ = _solve_point(solver, problem, x, None)
@@ -396,12 +421,13 @@ def solve_boundary_point_seeded(
 
 
 def solve_chain_point(
-    nlp: HermiteSimpson | None,
+    nlp: PointNLP | None,
     problem: FSRProblem,
     checks: PointChecks,
     x_nd: float,
     start: CollocationSolution | None,
     seeded: bool = False,
+    tried: set[tuple[float, int]] | None = None,
 ) -> tuple[FSRPoint, str | None]:
     """One point of a limit's chain, as a region and a sweep task solve it.
 
@@ -410,6 +436,8 @@ def solve_chain_point(
     ``seeded``, ``start`` is a seed from the unperturbed problem, solved beside the
     guesses (:func:`solve_boundary_point_seeded`). Returns the point and, for a seeded
     one, which start it kept (``"seed"`` or ``"guesses"``; :data:`ANCHOR_NOTES`).
+    ``tried``, when given, receives ``(x_nd, id(start))`` when the neighbour's start ended
+    short of its budget cap: a start the refinement would only repeat.
     """
     t0 = time.perf_counter()
     why = checks.infeasible_reason(x_nd)
@@ -419,7 +447,12 @@ def solve_chain_point(
     assert nlp is not None  # only a gravity violation leaves a chain without its NLP
     if seeded and start is not None:
         return solve_boundary_point_seeded(problem, x_nd, start, nlp=nlp)
-    point, _ = _solve_point(nlp, problem, x_nd, start)
+    attempts: list[tuple[Any, CollocationSolution]] = []
+    point, _ = _solve_point(nlp, problem, x_nd, start, attempts=attempts)
+    if tried is not None and start is not None:
+        tried |= {
+            (x_nd, id(s0)) for s0, out in attempts if s0 is start and out.status != MAX_ITER_STATUS
+        }
     return point, None
 
 
@@ -475,8 +508,9 @@ class LimitChain:
         points: list[FSRPoint] = []
         problem = FSRProblem(body, perturbation, limit, dyn, act, form)
         checks = point_checks(problem)
-        nlp = HermiteSimpson(problem.build(), n_intervals, options)
+        nlp = build_nlp(problem.build(), n_intervals, options)
         solved: dict[float, CollocationSolution] = {}
+        tried: set[tuple[float, int]] = set()  # (x_nd, id(start)) solved to an end
         order = sweep_order(xs)
         seed: CollocationSolution | None = None
         if seeding and checks.infeasible_reason(xs[order[0]]) is None:
@@ -488,7 +522,7 @@ class LimitChain:
             near = min(solved, key=lambda v: abs(v - x_nd), default=None)
             start = solved[near] if near is not None else seed
             seeded = near is None and seed is not None
-            point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded)
+            point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded, tried)
             if origin is not None:
                 point = replace(point, message=point.message + ANCHOR_NOTES[origin])
                 seed = None
@@ -498,5 +532,5 @@ class LimitChain:
             if progress is not None:
                 progress(point)
         if self.refine:
-            _refine_suspects(nlp, problem, points, solved)
+            _refine_suspects(nlp, problem, points, solved, tried)
         return points

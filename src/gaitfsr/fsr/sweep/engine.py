@@ -25,7 +25,6 @@ from gaitfsr.errors import InputError, Interrupted
 from gaitfsr.fsr.evolutionary import GASettings
 from gaitfsr.fsr.evolutionary import solve_point_spec as solve_evolutionary
 from gaitfsr.fsr.ocp.collocation import (
-    HermiteSimpson,
     SolverOptions,
     solution_from_warm_arrays,
     warm_arrays,
@@ -33,6 +32,7 @@ from gaitfsr.fsr.ocp.collocation import (
 from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
 from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit, ReactionConstraint
 from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
+from gaitfsr.fsr.ocp.stagewise import build_nlp
 from gaitfsr.fsr.points.audit import more_extreme
 from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.fsr.points.grid import sweep_order, warm_start_sources
@@ -449,13 +449,12 @@ def collocation_options(
     from each condition, so its ``toe_reaction`` is dropped); it is recorded whole, so
     that a change of any choice, or of any default, changes every key.
     """
-    from dataclasses import asdict
 
     form = (formulation or FSRFormulation()).to_dict()
     form.pop("toe_reaction")
     return {
         "n_intervals": DEFAULT_N_INTERVALS if n_intervals is None else int(n_intervals),
-        "ipopt": asdict(SolverOptions(**dict(ipopt or {}))),
+        "ipopt": SolverOptions(**dict(ipopt or {})).to_spec(),
         "formulation": form,
     }
 
@@ -508,7 +507,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
             body, perturbation, ProblemLimit.parse(str(spec["limit"])), dyn, act, form
         )
         checks = point_checks(problem)
-        nlp = None if checks.gravity else HermiteSimpson(problem.build(), n_intervals, ipopt)
+        nlp = None if checks.gravity else build_nlp(problem.build(), n_intervals, ipopt)
         entry = (problem, nlp, checks)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
@@ -819,11 +818,14 @@ def write_outputs(result: SweepResult, out_dir: Path) -> dict[str, Path]:
 
 
 def default_solver_options(
-    solver: SolverName, formulation: FSRFormulation | None = None
+    solver: SolverName, formulation: FSRFormulation | None = None, nlp_solver: str = "ipopt"
 ) -> dict[str, Any]:
     """The solver settings a sweep records in every key (JSON-able); ``formulation``
-    (collocation only) replaces the default modelling choices."""
+    and ``nlp_solver`` (collocation only) replace the default modelling choices and the
+    default NLP solver."""
     if solver is SolverName.EVOLUTIONARY:
+        if nlp_solver != "ipopt":
+            raise InputError("--nlp-solver applies to the collocation solver only")
         if formulation is not None:
             raise InputError(
                 "a formulation file applies to the collocation solver only; the "
@@ -832,4 +834,4 @@ def default_solver_options(
 
         options: dict[str, Any] = GASettings().to_dict()
         return options
-    return collocation_options(formulation=formulation)
+    return collocation_options(formulation=formulation, ipopt={"nlp_solver": nlp_solver})
