@@ -176,8 +176,9 @@ def diagnose(
     import json
 
     from gaitfsr.fsr.ocp.collocation import HermiteSimpson, SolverOptions
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import DEFAULT_N_INTERVALS, _initial_v_nd, _solve_point
     from gaitfsr.fsr.published.fit import fit_region_limit
-    from gaitfsr.fsr.region import DEFAULT_N_INTERVALS, _initial_v_nd, _solve_point, body_model
     from gaitfsr.mocap.steps import step_states
     from gaitfsr.model.anthropometry import winter
     from gaitfsr.model.perturbation import NO_PERTURBATION

@@ -30,7 +30,8 @@ SAME_V_ND = 0.005
 
 def _region(body: Any, perturbation: Any, nlp_solver: str) -> tuple[Any, float, float]:
     from gaitfsr.fsr.ocp.collocation import SolverOptions
-    from gaitfsr.fsr.region import DEFAULT_POSITIONS_ND, compute_fsr
+    from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND
+    from gaitfsr.fsr.region import compute_fsr
 
     t0, c0 = time.perf_counter(), time.process_time()
     result = compute_fsr(
@@ -60,7 +61,8 @@ def _cross_starts(body: Any, perturbation: Any, pairs: list[tuple[Any, Any]]) ->
     that solution (where the two answers differ by more than SAME_V_ND)."""
     from gaitfsr.fsr.ocp.collocation import SolverOptions
     from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem
-    from gaitfsr.fsr.region import body_model, solve_boundary_point
+    from gaitfsr.fsr.points.body_model import body_model
+    from gaitfsr.fsr.points.policy import solve_boundary_point
 
     form = FSRFormulation()
     dyn, act = body_model(body, perturbation, form)

@@ -13,7 +13,9 @@ from typing import Any
 import pytest
 
 from gaitfsr.fsr.ocp.problem import Limit
-from gaitfsr.fsr.region import FSRPoint, PointStatus, _refine_suspects
+from gaitfsr.fsr.points.policy import _refine_suspects
+from gaitfsr.fsr.points.result import FSRPoint
+from gaitfsr.fsr.points.status import PointStatus
 
 XS = [-2.0, -1.75, -1.5, -1.25, -1.0, -0.75, -0.5]
 #: a smooth lower limit with x_nd = -1.0 far above it: the audit's one suspect

@@ -32,7 +32,9 @@ from gaitfsr.errors import Interrupted
 from gaitfsr.fsr.ocp.collocation import HermiteSimpson, SolverOptions
 from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit
 from gaitfsr.fsr.ocp.stagewise import StagewiseHermiteSimpson, _rate_rules, build_nlp
-from gaitfsr.fsr.region import PointStatus, body_model, solve_boundary_point
+from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.policy import solve_boundary_point
+from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.model.anthropometry import winter
 from gaitfsr.model.perturbation import NO_PERTURBATION
@@ -126,10 +128,9 @@ def test_a_start_fatrop_cannot_solve_is_solved_by_ipopt_and_the_message_says_so(
 def test_the_solver_choice_reaches_the_inputs_and_the_cache_keys(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    from gaitfsr.assess import subject_fsr_key
-
-    from gaitfsr.fsr.sweep import SweepSettings, build_tasks, collocation_options
     from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import SweepSettings, build_tasks, collocation_options
+    from gaitfsr.pipeline.subject_fsr import subject_fsr_key
 
     # IPOPT's keys are those of before the choice existed
     spec = collocation_options()["ipopt"]
@@ -173,8 +174,13 @@ def test_the_solver_choice_reaches_the_inputs_and_the_cache_keys(
 def test_an_interrupted_fatrop_solve_caches_nothing(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from gaitfsr.fsr.sweep import SweepSettings, build_tasks, collocation_options, solve_point
     from gaitfsr.fsr.sweep.conditions import thesis_conditions
+    from gaitfsr.fsr.sweep.engine import (
+        SweepSettings,
+        build_tasks,
+        collocation_options,
+        solve_point,
+    )
     from gaitfsr.fsr.sweep.executors import execute_task
 
     cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
