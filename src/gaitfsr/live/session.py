@@ -178,9 +178,9 @@ def run_live(
         if not processor:
             raise RuntimeError("frames before the layout")  # pragma: no cover
         for step in processor[0].push(times, frames, arrival):
-            run.outputs.append(step)
             line = json_line(step.row)
             out(line)
+            run.outputs.append(step)  # after the line: the summary counts what was emitted
             if outlet is not None:
                 outlet.push(line)
             condition = _condition_of(step.row)
@@ -224,6 +224,11 @@ def run_live(
         if page is not None:
             page.close()
     summary = processor[0].summary() if processor else {}
+    if processor:
+        # Ctrl-C can land inside the processor after it counted a step and before the
+        # step's line went out: the summary counts the steps that were emitted
+        summary["n_steps"] = len(run.outputs)
+        summary["n_valid_steps"] = sum(bool(s.row.get("valid")) for s in run.outputs)
     summary["stream"] = opts.stream
     summary["silences"] = stats.silences if stats is not None else None
     summary["interrupted"] = run.interrupted
