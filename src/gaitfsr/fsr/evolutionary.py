@@ -1170,7 +1170,7 @@ def compute_fsr_evolutionary(
 ) -> Any:
     """The GA over a grid of positions, with the collocation solver's outputs.
 
-    Returns a :class:`gaitfsr.fsr.region.FSRResult` (FSRPoint per position and limit,
+    Returns a :class:`gaitfsr.fsr.points.result.FSRResult` (FSRPoint per position and limit,
     Eq. 3.5 fits, the inputs); ``formulation`` (an ``FSRFormulation``) supplies the shared
     bounds and the contact mode (its ``toe_reaction``: hard = strict, soft = penalty).
     """

@@ -293,7 +293,7 @@ def limits_resolver(
     """The FSR of a step's condition for the chosen source, and the source's name.
 
     ``thesis``: Table 2's model at each step's condition; a folder: the sweep results in
-    it (``fsr/computed_source.py``) at each step's condition; ``subject``: the subject's
+    it (``fsr/published/computed_source.py``) at each step's condition; ``subject``: the subject's
     own FSR at the whole trial's condition (one collocation solve, cached), under
     ``formulation`` with its swings starting from ``toe_off`` (None: the formulation's
     own toe-off box), each point solved by ``nlp_solver``.

@@ -168,7 +168,7 @@ class SolverOptions:
     #: took 25-40 % fewer iterations to limits as extreme (docs/fsr.md).
     warm_start_max_soc: int = 0
     #: Iteration budget of a start from a neighbour's solution before the other starts
-    #: are tried (:func:`gaitfsr.fsr.region.solve_boundary_point`); a start stopped there
+    #: are tried (:func:`gaitfsr.fsr.points.policy.solve_boundary_point`); a start stopped there
     #: is resumed with the rest of ``max_iter`` if no other start solves. Warm starts
     #: that converge take 25-370 iterations; the rest cycle to ``max_iter`` (docs/fsr.md).
     warm_start_max_iter: int = 500

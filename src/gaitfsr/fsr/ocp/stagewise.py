@@ -150,7 +150,7 @@ class StagewiseHermiteSimpson:
 
     ``reference`` is the :class:`HermiteSimpson` of the same problem: it interpolates
     guesses onto the mesh, reports constraint violations, and is the solver a point
-    falls back to (:func:`gaitfsr.fsr.region.solve_boundary_point`).
+    falls back to (:func:`gaitfsr.fsr.points.policy.solve_boundary_point`).
     """
 
     #: How a point's messages name this solver.

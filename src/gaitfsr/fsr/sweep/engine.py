@@ -145,7 +145,7 @@ def point_spec(
     ``warm_start_from``: the key of the point whose solution this one starts from (its
     answer may depend on it: the problem is not convex), or None for a cold start.
     ``seeded``: that point is a seed from another condition, and this one is also
-    solved from the guesses (:func:`~gaitfsr.fsr.region.solve_boundary_point_seeded`).
+    solved from the guesses (:func:`~gaitfsr.fsr.points.policy.solve_boundary_point_seeded`).
     """
     spec: dict[str, Any] = {} if warm_start_from is None else {WARM_START_FROM: warm_start_from}
     if seeded and warm_start_from is not None:
