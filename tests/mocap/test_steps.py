@@ -212,3 +212,21 @@ def test_states_do_not_depend_on_the_lab_axes_or_the_clock_offset() -> None:
             assert a.gap_nd == pytest.approx(b.gap_nd, abs=1e-9)
     shifted = step_states(later, events=later.events)
     assert shifted.steps[0].toe_off_time_s == pytest.approx(base.steps[0].toe_off_time_s + 7.0)
+
+
+def test_a_given_platform_motion_replaces_the_trials_own(synthetic_file) -> None:
+    """``platform``: the motion the caller derived is the one the steps' conditions read;
+    None reads none; by default the trial's platform markers are read."""
+    from gaitfsr.mocap.platform import trial_platform_motion
+
+    path, truth = synthetic_file
+    trial = read_trial(path)
+    own = step_states(trial, events=trial.events)
+    given = step_states(trial, events=trial.events, platform=trial_platform_motion(trial))
+    none = step_states(trial, events=trial.events, platform=None)
+    assert [s.condition for s in given.steps] == [s.condition for s in own.steps]
+    assert {s.condition.kind for s in own.valid_steps} == {truth.condition.kind}
+    assert {s.condition.kind for s in none.steps} == {PerturbationKind.NONE}
+    for a, b in zip(own.steps, none.steps, strict=True):  # the states do not depend on it
+        np.testing.assert_array_equal(a.x_nd, b.x_nd)
+        np.testing.assert_array_equal(a.v_nd, b.v_nd)

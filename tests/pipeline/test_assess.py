@@ -478,3 +478,73 @@ def test_failed_event_detection_uses_the_files_events_in_one_step_states_call(
         for w in result.summary["warnings"]
     )
     assert result.summary["n_steps"] > 10
+
+
+def test_assess_derives_the_platform_motion_once(
+    synthetic_high: tuple[Path, object], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The rigid poses of the platform markers become a motion once per trial, whichever
+    module asks for it (the steps' windowed conditions, the trial's condition, the report)."""
+    import sys
+
+    import gaitfsr.mocap.platform as platform
+    from gaitfsr.pipeline.assess import assess_trial
+
+    trial, _ = synthetic_high
+    real = platform.platform_motion
+    calls: list[str] = []
+
+    def counting(*args: object, **kwargs: object) -> object:
+        calls.append("platform_motion")
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    # every module holding the function by name, so a second import of it is counted too
+    for name, module in list(sys.modules.items()):
+        if name.startswith("gaitfsr") and getattr(module, "platform_motion", None) is real:
+            monkeypatch.setattr(module, "platform_motion", counting)
+    result = assess_trial(trial)
+    assert result.summary["perturbation"]["kind"] == "vertical"  # the platform was read
+    assert calls == ["platform_motion"]
+
+
+def test_the_steps_and_the_trial_condition_read_the_same_platform_motion(
+    synthetic_high: tuple[Path, object], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import gaitfsr.pipeline.assess as assess
+    from gaitfsr.mocap.platform import PlatformMotion
+    from gaitfsr.mocap.states import StepStates
+
+    trial, truth = synthetic_high
+    given: list[object] = []
+    states: list[StepStates] = []
+    records: list[assess.PlatformRecord] = []
+    real_steps, real_record = assess.step_states, assess.platform_record
+
+    def steps(*args: object, **kwargs: object) -> StepStates:
+        given.append(kwargs["platform"])
+        states.append(real_steps(*args, **kwargs))  # type: ignore[arg-type]
+        return states[-1]
+
+    def record(motion: PlatformMotion | None) -> assess.PlatformRecord:
+        records.append(real_record(motion))
+        return records[-1]
+
+    monkeypatch.setattr(assess, "step_states", steps)
+    monkeypatch.setattr(assess, "platform_record", record)
+    assess.assess_trial(trial)
+    (motion,) = given
+    (rec,) = records
+    assert isinstance(motion, PlatformMotion)
+    assert rec.vertical_m is motion.vertical_m and rec.pitch_rad is motion.pitch_rad
+    # the steps' windowed conditions and the whole trial's agree with each other and with
+    # the platform's known motion (3 Hz, 2.5 cm vertical)
+    expected = truth.condition  # type: ignore[attr-defined]
+    assert rec.condition.kind is expected.kind
+    assert rec.condition.frequency_hz == pytest.approx(expected.frequency_hz, rel=0.01)
+    assert rec.condition.amplitude_m == pytest.approx(expected.amplitude_m, rel=0.03)
+    valid = states[0].valid_steps
+    assert len(valid) > 10
+    for step in valid:
+        assert step.condition.kind is rec.condition.kind
+        assert step.condition.frequency_hz == pytest.approx(rec.condition.frequency_hz, rel=0.02)
+        assert step.condition.amplitude_m == pytest.approx(rec.condition.amplitude_m, rel=0.05)

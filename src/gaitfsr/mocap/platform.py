@@ -24,7 +24,7 @@ import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import welch_spectrum
-from gaitfsr.mocap.frames import Progression, sagittal_axes
+from gaitfsr.mocap.frames import Progression, SagittalAxes, sagittal_axes
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.rigid import MIN_MARKERS, cluster_frames
@@ -367,7 +367,7 @@ def windowed_conditions(
 def trial_platform_motion(
     trial: Trial,
     markerset: MarkerSet | None = None,
-    progression: Progression | None = None,
+    progression: Progression | SagittalAxes | None = None,
     reference: MotionReference = MotionReference.FIRST_POSE,
 ) -> PlatformMotion | None:
     """The platform motion of a trial (:func:`platform_motion`) from the platform markers

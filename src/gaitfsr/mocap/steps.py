@@ -24,6 +24,7 @@ import dataclasses
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final, Literal
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from gaitfsr.mocap.events import (
     detect_events,
 )
 from gaitfsr.mocap.filtering import bridge, clean_trial, smooth
-from gaitfsr.mocap.frames import detect_progression, sagittal_axes
+from gaitfsr.mocap.frames import SagittalAxes, detect_progression, sagittal_axes
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import (
     HEEL_TO_TOE_MARKER_RATIO,
@@ -45,7 +46,7 @@ from gaitfsr.mocap.markersets import (
     MarkerSet,
     pick,
 )
-from gaitfsr.mocap.platform import platform_cluster, platform_motion, windowed_conditions
+from gaitfsr.mocap.platform import PlatformMotion, trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
 from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
 from gaitfsr.types import BoolArray, FloatArray
@@ -54,6 +55,10 @@ from gaitfsr.units import Normalization
 #: Hip (greater trochanter) height as a fraction of body height, Winter (2009) Fig. 4.1:
 #: the XCOM pendulum length when the file gives no leg length.
 LEG_LENGTH_PER_HEIGHT = 0.530
+
+#: ``step_states(platform=...)``: derive the platform motion from the trial's own platform
+#: markers (:func:`~gaitfsr.mocap.platform.trial_platform_motion`, in the kinematics' axes).
+FROM_TRIAL: Final = "from-trial"
 
 
 @dataclass(frozen=True, slots=True)
@@ -314,6 +319,7 @@ def step_states(
     foot_length_m: float | None = None,
     leg_length_m: float | None = None,
     options: StepOptions = DEFAULT_STEP_OPTIONS,
+    platform: PlatformMotion | Literal["from-trial"] | None = FROM_TRIAL,
 ) -> StepStates:
     """A trial's per-step COM states (``mocap/states.py``) with validity and reasons.
 
@@ -321,8 +327,11 @@ def step_states(
     comes from ``height_m`` or the file's metadata (InputError asking for ``--height``
     when neither); FL from ``foot_length_m`` or measured; the XCOM leg length from
     ``leg_length_m``, the file, or 0.530 H (Winter 2009), recorded in ``source``. The
-    perturbation condition of each step comes from the platform markers over a window of
-    ``window_periods`` periods around the step.
+    perturbation condition of each step comes from the platform motion over a window of
+    ``window_periods`` periods around the step: ``platform`` when given (a caller that
+    also needs the motion derives it once, :func:`~gaitfsr.mocap.platform.trial_platform_motion`,
+    and passes it here), None for none (every step unperturbed), or by default the
+    trial's own platform markers in the kinematics' lab axes (architecture glossary).
     """
     height = height_m if height_m is not None else trial.subject.height_m
     if height is None:
@@ -345,9 +354,12 @@ def step_states(
     evs = tuple(events) if events is not None else detect_events(trial, method, _markerset(trial))
     toe_offs = sorted((e for e in evs if e.event == TOE_OFF), key=lambda e: e.time_s)
     conditions: Sequence[PerturbationCondition] | None = None
-    cluster = platform_cluster(trial)
-    if cluster is not None and len(toe_offs) > 1:
-        motion = platform_motion(trial.time_s, cluster, kin.forward, kin.up)
+    motion = (
+        trial_platform_motion(trial, progression=SagittalAxes(kin.forward, kin.up))
+        if isinstance(platform, str)  # FROM_TRIAL
+        else platform
+    )
+    if isinstance(motion, PlatformMotion) and len(toe_offs) > 1:
         centres = [0.5 * (a.time_s + b.time_s) for a, b in itertools.pairwise(toe_offs)]
         conditions = windowed_conditions(motion, centres, options.window_periods)
     states = steps_from_kinematics(kin, evs, norm, float(leg), conditions, options)
@@ -362,6 +374,7 @@ def step_states(
 
 __all__ = [
     "DEFAULT_STEP_OPTIONS",
+    "FROM_TRIAL",
     "LEG_LENGTH_PER_HEIGHT",
     "StepOptions",
     "TrialKinematics",

@@ -47,7 +47,7 @@ from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES, MarkerSet, load_markerset, pick
-from gaitfsr.mocap.platform import characterize, trial_platform_motion
+from gaitfsr.mocap.platform import PlatformMotion, characterize, trial_platform_motion
 from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
@@ -270,9 +270,9 @@ def trial_events(trial: Trial, method: EventMethod, warnings: list[str]) -> tupl
         return tuple(trial.events)
 
 
-def platform_record(trial: Trial) -> PlatformRecord:
-    """Whole-trial perturbation from the platform markers (``mocap/platform.py``)."""
-    motion = trial_platform_motion(trial)
+def platform_record(motion: PlatformMotion | None) -> PlatformRecord:
+    """Whole-trial perturbation of the trial's platform motion (``mocap/platform.py``;
+    None: no platform markers)."""
     if motion is None:
         return PlatformRecord(
             PerturbationCondition(),
@@ -398,12 +398,19 @@ def assess_trial(
     warnings: list[str] = list(trial.notes)  # what the reader believed, and why
     evs = trial_events(trial, method, warnings)
     try:
+        # derived once, in the lab axes the steps use (glossary): the steps' windowed
+        # conditions and the whole trial's condition and report trace read the same motion
+        motion = trial_platform_motion(trial)
         states = step_states(
-            trial, events=evs, height_m=trial.subject.height_m, foot_length_m=foot_length
+            trial,
+            events=evs,
+            height_m=trial.subject.height_m,
+            foot_length_m=foot_length,
+            platform=motion,
         )
     except InputError as exc:
         raise InputError(f"{trial_path.name}: {exc}") from exc
-    platform = platform_record(trial)
+    platform = platform_record(motion)
     detected = platform.condition
     if perturbation is not None:
         states = replace(
