@@ -17,6 +17,7 @@ from gaitfsr.mocap.markersets import (
     load_markerset,
     pick,
     pick_group,
+    relabel,
 )
 
 
@@ -82,3 +83,34 @@ def test_bad_mapping_files(tmp_path: Path, text: str, match: str) -> None:
         load_markerset(f)
     with pytest.raises(InputError, match="neither a preset"):
         load_markerset(tmp_path / "nope.toml")
+
+
+def test_relabel_copies_a_mappings_labels_under_the_base_presets_names(tmp_path: Path) -> None:
+    f = tmp_path / "lab.toml"
+    f.write_text(
+        '[left]\nheel = "L_HEEL"\ntoe = ["L_TOE", "LTOE"]\n'
+        '[right]\nheel = ["R_HEEL", "RHEE_ALT"]\ntoe = "R_TOE"\n'
+        '[com]\nsacrum = ["S1"]\n'
+        '[platform]\nmarkers = ["P1", "P2", "P3"]\n'
+    )
+    names = ["L_HEEL", "RHEE_ALT", "R_TOE", "S1", "P1", "P2", "P3"]
+    trial = Trial(  # each label its own value, to see which one lands where
+        path="t.c3d",
+        time_s=np.arange(4) / 100.0,
+        markers={k: np.full((4, 3), float(i)) for i, k in enumerate(names)},
+        rate_hz=100.0,
+    )
+    out = relabel(trial, load_markerset(f)).markers
+    expected = {
+        "LHEE": "L_HEEL",
+        "RHEE": "RHEE_ALT",  # the first alternative present
+        "RTOE": "R_TOE",
+        "SACR": "S1",
+        "PLT1": "P1",
+        "PLT2": "P2",
+        "PLT3": "P3",
+    }
+    for preset_name, own in expected.items():
+        np.testing.assert_array_equal(out[preset_name], trial.markers[own])
+    assert "LTOE" not in out  # neither of the left toe's labels is in the trial
+    assert set(names) <= set(out)  # the file's own labels stay

@@ -47,7 +47,7 @@ from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.measures.trial_measures import compute_trial_measures
 from gaitfsr.mocap.events import HEEL_STRIKE, TOE_OFF, KinematicDetector
 from gaitfsr.mocap.io.trial import Event, Subject, Trial
-from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
+from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet, relabel
 from gaitfsr.mocap.platform import trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames
 from gaitfsr.mocap.states import PerturbationCondition, StepStates
@@ -58,7 +58,6 @@ from gaitfsr.mocap.steps import (
     steps_from_kinematics,
     trial_kinematics,
 )
-from gaitfsr.pipeline.assess import relabel
 from gaitfsr.pipeline.outputs import step_rows
 from gaitfsr.types import FloatArray
 from gaitfsr.units import Normalization
@@ -334,7 +333,7 @@ class LiveProcessor:
     ``labels``: the stream's marker labels, in channel order; ``limits_of``: the FSR of a
     step's condition (``assess.limits_resolver``); ``perturbation``: a condition given by
     the user (None: estimated from platform markers when the stream has them, else
-    unperturbed); ``markers``: a user marker set (``assess.relabel`` applies it to each
+    unperturbed); ``markers``: a user marker set (``markersets.relabel`` applies it to each
     window); ``leg_length_m``: the XCOM pendulum length (None: 0.530 H, as offline).
     """
 

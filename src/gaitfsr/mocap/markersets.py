@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from pathlib import Path
 from typing import Any
@@ -152,6 +152,38 @@ def detect_preset(trial: Trial) -> MarkerSet:
         f"{trial.path}: neither the thesis-plate labels (LFH/RFH ...) nor Plug-in-Gait heel "
         "markers (LHEE/RHEE) were found. Map your labels with --markers FILE.toml"
     )
+
+
+def relabel(trial: Trial, markers: MarkerSet) -> Trial:
+    """The trial with a user marker set's labels renamed to its base preset's names.
+
+    The per-step pipeline recognizes the presets' labels; a user mapping (``--markers
+    FILE.toml``) says which of the file's labels play those roles, so each found label is
+    copied under the preset's first name for its role. Labels that are absent are left
+    for the pipeline to report by role.
+    """
+    base = THESIS_PLATES if markers.toe_point.value == "calibrated" else PLUG_IN_GAIT
+    renamed = dict(trial.markers)
+
+    def copy(names: tuple[str, ...], target: tuple[str, ...]) -> None:
+        found = pick(trial, names, "", required=False)
+        if found is not None and target:
+            renamed[target[0]] = trial.markers[found]
+
+    for side in ("left", "right"):
+        mine, theirs = markers.foot(side), base.foot(side)
+        copy(mine.heel, theirs.heel)
+        copy(mine.toe, theirs.toe)
+        copy(mine.toe_calibration_marker, theirs.toe_calibration_marker)
+        for ours, target in zip(mine.cluster, theirs.cluster, strict=False):
+            copy((ours,), (target,))
+    for groups, targets in ((markers.sacrum, base.sacrum), (markers.pelvis, base.pelvis)):
+        for ours_alts, target_alts in zip(groups, targets, strict=False):
+            copy(ours_alts, target_alts)
+    platform_targets = THESIS_PLATES.platform
+    for ours, target in zip(markers.platform, platform_targets, strict=False):
+        copy((ours,), (target,))
+    return replace(trial, markers=renamed)
 
 
 def _names(value: Any, key: str, path: str) -> tuple[str, ...]:

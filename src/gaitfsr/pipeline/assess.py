@@ -46,7 +46,7 @@ from gaitfsr.measures.trial_measures import (
 from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Event, Trial
-from gaitfsr.mocap.markersets import PLUG_IN_GAIT, THESIS_PLATES, MarkerSet, load_markerset, pick
+from gaitfsr.mocap.markersets import load_markerset, relabel
 from gaitfsr.mocap.platform import PlatformMotion, characterize, trial_platform_motion
 from gaitfsr.mocap.states import PerturbationCondition, StepStates
 from gaitfsr.mocap.steps import step_states
@@ -202,38 +202,6 @@ def _read(path: Path, height_m: float | None, mass_kg: float | None) -> tuple[Tr
         source += f"; {len(empty)} labels without any sample ignored ({', '.join(empty[:6])}"
         source += ", ...)" if len(empty) > 6 else ")"
     return trial, source
-
-
-def relabel(trial: Trial, markers: MarkerSet) -> Trial:
-    """The trial with a user marker set's labels renamed to its base preset's names.
-
-    The per-step pipeline recognizes the presets' labels (``mocap/markersets.py``); a user
-    mapping (``--markers FILE.toml``) says which of the file's labels play those roles,
-    so each found label is copied under the preset's first name for its role. Labels
-    that are absent are left for the pipeline to report by role.
-    """
-    base = THESIS_PLATES if markers.toe_point.value == "calibrated" else PLUG_IN_GAIT
-    renamed = dict(trial.markers)
-
-    def copy(names: tuple[str, ...], target: tuple[str, ...]) -> None:
-        found = pick(trial, names, "", required=False)
-        if found is not None and target:
-            renamed[target[0]] = trial.markers[found]
-
-    for side in ("left", "right"):
-        mine, theirs = markers.foot(side), base.foot(side)
-        copy(mine.heel, theirs.heel)
-        copy(mine.toe, theirs.toe)
-        copy(mine.toe_calibration_marker, theirs.toe_calibration_marker)
-        for ours, target in zip(mine.cluster, theirs.cluster, strict=False):
-            copy((ours,), (target,))
-    for groups, targets in ((markers.sacrum, base.sacrum), (markers.pelvis, base.pelvis)):
-        for ours_alts, target_alts in zip(groups, targets, strict=False):
-            copy(ours_alts, target_alts)
-    platform_targets = THESIS_PLATES.platform
-    for ours, target in zip(markers.platform, platform_targets, strict=False):
-        copy((ours,), (target,))
-    return replace(trial, markers=renamed)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
