@@ -68,7 +68,7 @@ warnings.simplefilter("ignore")
 from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver
 from gaitfsr.pipeline.options import FSRSpec
 from gaitfsr.live.engine import LiveProcessor
-from gaitfsr.mocap.states import PerturbationCondition
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.mocap.io.c3d import read_trial
 
 trial = read_trial(sys.argv[1])

@@ -20,8 +20,9 @@ from gaitfsr.fsr.published.limits import PolynomialLimit
 from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
 from gaitfsr.measures.trial_measures import compute_trial_measures
-from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
+from gaitfsr.mocap.states import Side, StepState, StepStates
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.units import Normalization
 
 N_STEPS = 100

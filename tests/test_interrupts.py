@@ -160,7 +160,7 @@ def test_an_interrupted_region_raises_and_the_subject_cache_stays_empty(
     from functools import partial
 
     from gaitfsr.fsr import region
-    from gaitfsr.mocap.states import PerturbationCondition
+    from gaitfsr.model.perturbation_condition import PerturbationCondition
     from gaitfsr.pipeline.subject_fsr import CACHE_ENV, subject_limits
 
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "subject-fsr"))

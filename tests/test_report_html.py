@@ -211,8 +211,8 @@ def test_spectrum_figure_marks_the_detected_frequency() -> None:
 
     import numpy as np
 
-    from gaitfsr.mocap.states import PerturbationCondition
     from gaitfsr.model.perturbation import PerturbationKind
+    from gaitfsr.model.perturbation_condition import PerturbationCondition
     from gaitfsr.report.assess_figures import perturbation_spectrum_figure
 
     t = np.arange(1200) / 100.0

@@ -14,9 +14,9 @@ from gaitfsr.errors import InputError
 from gaitfsr.live.engine import FrameBuffer, LiveProcessor, LiveSettings
 from gaitfsr.live.lsl import StreamClock, marker_stream_info, parse_layout, pylsl_module
 from gaitfsr.mocap.io.trial import Trial
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, low_perturbation, synthesize
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver, steps_toe_offs
 from gaitfsr.pipeline.options import FSRSpec
 

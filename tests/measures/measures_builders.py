@@ -6,7 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
+from gaitfsr.mocap.states import Side, StepState, StepStates
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.units import Normalization
 
 

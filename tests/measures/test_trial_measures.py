@@ -13,8 +13,8 @@ from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import exfsr_measures
 from gaitfsr.measures.trial_measures import MEASURE_UNITS, compute_trial_measures
 from gaitfsr.measures.xcom import xcom_measures
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 
 LOW = PerturbationCondition(PerturbationKind.VERTICAL, 1.0, amplitude_m=0.01)
 

@@ -20,9 +20,10 @@ import pytest
 from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.mocap.io.c3d import read_trial
-from gaitfsr.mocap.states import PerturbationCondition, StepStates
+from gaitfsr.mocap.states import StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.synthetic import SyntheticSpec, cohort_specs, synthesize
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.units import G
 
 DURATION_S = 20.0

@@ -433,7 +433,7 @@ def test_a_named_perturbation_replaces_the_detected_one(
 ) -> None:
     import csv
 
-    from gaitfsr.mocap.states import PerturbationCondition
+    from gaitfsr.model.perturbation_condition import PerturbationCondition
     from gaitfsr.pipeline.assess import assess_trial
 
     trial, _ = synthetic_high  # the platform moves vertically at 3 Hz, 2.5 cm

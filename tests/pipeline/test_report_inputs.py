@@ -12,8 +12,8 @@ from test_assess import _hand_states
 from gaitfsr.fsr.published.tables import fsr_limits
 from gaitfsr.measures.exfsr import StepMargin, extended_fsr, step_margin
 from gaitfsr.measures.trial_measures import compute_trial_measures
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.pipeline.assess import step_results
 from gaitfsr.report import assess_figures
 

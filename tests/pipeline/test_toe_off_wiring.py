@@ -20,7 +20,7 @@ import gaitfsr.pipeline.assess as assess
 import gaitfsr.pipeline.subject_fsr as subject_fsr
 from gaitfsr.cli import main
 from gaitfsr.fsr.ocp.problem import FSRFormulation
-from gaitfsr.mocap.states import PerturbationCondition
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 
 PIG = Path("overground") / "PiG_Motion-FlatFoot-Full.c3d"

@@ -163,8 +163,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def _perturbation(args: argparse.Namespace) -> Any:
     # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
-    from gaitfsr.mocap.states import PerturbationCondition
     from gaitfsr.model.perturbation import PerturbationKind
+    from gaitfsr.model.perturbation_condition import PerturbationCondition
 
     if args.perturbation is None:
         if args.frequency is not None or args.amplitude is not None:

@@ -50,7 +50,7 @@ from gaitfsr.mocap.io.trial import Event, Subject, Trial
 from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet, relabel
 from gaitfsr.mocap.platform import trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames
-from gaitfsr.mocap.states import PerturbationCondition, StepStates
+from gaitfsr.mocap.states import StepStates
 from gaitfsr.mocap.steps import (
     DEFAULT_STEP_OPTIONS,
     LEG_LENGTH_PER_HEIGHT,
@@ -58,6 +58,7 @@ from gaitfsr.mocap.steps import (
     steps_from_kinematics,
     trial_kinematics,
 )
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.pipeline.outputs import step_rows
 from gaitfsr.types import FloatArray
 from gaitfsr.units import Normalization

@@ -33,9 +33,9 @@ from gaitfsr.live.page import LivePage, LiveState
 from gaitfsr.mocap.io.trial import Subject, Trial
 from gaitfsr.mocap.markersets import load_markerset
 from gaitfsr.mocap.platform import PLATFORM_LABELS
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.pipeline.assess import PlatformRecord, limits_resolver
 from gaitfsr.pipeline.options import FSRChoice, FSRSpec
 from gaitfsr.pipeline.outputs import STEP_COLUMNS

@@ -32,11 +32,11 @@ from gaitfsr.fsr.published.limits import (
 )
 from gaitfsr.mocap.states import (
     ExcludedStep,
-    PerturbationCondition,
     StepStates,
     segment_min,
     split_usable,
 )
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.types import FloatArray
 
 Curve = PolynomialLimit | EnvelopeLimit

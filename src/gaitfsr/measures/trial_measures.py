@@ -27,8 +27,9 @@ from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, fsr_limits,
 from gaitfsr.measures.exfsr import ExFSRMeasures, exfsr_measures
 from gaitfsr.measures.variability import Strides, strides_from_steps, variability_summary
 from gaitfsr.measures.xcom import XCOMMeasures, xcom_measures
-from gaitfsr.mocap.states import ExcludedStep, PerturbationCondition, StepStates
+from gaitfsr.mocap.states import ExcludedStep, StepStates
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.units import Normalization
 
 SCHEMA_VERSION = 1

@@ -28,8 +28,8 @@ from gaitfsr.mocap.frames import Progression, SagittalAxes, sagittal_axes
 from gaitfsr.mocap.io.trial import Trial
 from gaitfsr.mocap.markersets import THESIS_PLATES, MarkerSet
 from gaitfsr.mocap.rigid import MIN_MARKERS, cluster_frames
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.types import BoolArray, FloatArray
 
 

@@ -48,7 +48,8 @@ from gaitfsr.mocap.markersets import (
 )
 from gaitfsr.mocap.platform import PlatformMotion, trial_platform_motion, windowed_conditions
 from gaitfsr.mocap.rigid import cluster_frames, virtual_marker
-from gaitfsr.mocap.states import PerturbationCondition, Side, StepState, StepStates
+from gaitfsr.mocap.states import Side, StepState, StepStates
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.types import BoolArray, FloatArray
 from gaitfsr.units import Normalization
 

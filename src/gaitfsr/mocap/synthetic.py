@@ -47,7 +47,6 @@ from scipy.interpolate import CubicSpline
 from gaitfsr.errors import InputError, require_in_range
 from gaitfsr.mocap.com import PROXY_OFFSETS, ComMethod
 from gaitfsr.mocap.io.trial import Event, Subject, Trial
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import WINTER_TABLE
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
@@ -56,6 +55,7 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     Sinusoid,
 )
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.types import FloatArray
 from gaitfsr.units import G
 

@@ -48,10 +48,11 @@ from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import load_markerset, relabel
 from gaitfsr.mocap.platform import PlatformMotion, characterize, trial_platform_motion
-from gaitfsr.mocap.states import PerturbationCondition, StepStates
+from gaitfsr.mocap.states import StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
 from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 from gaitfsr.pipeline.options import FSRChoice, FSRSpec, ToeOffChoice
 from gaitfsr.pipeline.outputs import (

@@ -51,8 +51,8 @@ from gaitfsr.measures.cohort import (
     spearman_table,
 )
 from gaitfsr.mocap.io.c3d import read_trial
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 from gaitfsr.pipeline.assess import assess_trial, measure_trials_toe_off
 from gaitfsr.pipeline.options import FSRChoice, FSRSpec, ToeOffChoice

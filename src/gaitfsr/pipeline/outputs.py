@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from gaitfsr.measures.trial_measures import TrialMeasures
-from gaitfsr.mocap.states import PerturbationCondition, StepStates
+from gaitfsr.mocap.states import StepStates
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.pipeline.options import FSRSpec
 
 #: The output files of one trial, in ``out_dir``.

@@ -21,12 +21,9 @@ from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
 from gaitfsr.fsr.published.fit import fit_region_limit
 from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
 from gaitfsr.jsonio import atomic_write_text, to_json
-from gaitfsr.mocap.states import PerturbationCondition
 from gaitfsr.model.anthropometry import winter
-from gaitfsr.model.perturbation import (
-    Perturbation,
-    perturbation_of,
-)
+from gaitfsr.model.perturbation import Perturbation
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.model.toe_off import ToeOffState
 
 
@@ -58,12 +55,6 @@ SUBJECT_FSR_VERSION = "subject-fsr-3"
 def _cache_dir() -> Path:
     configured = os.environ.get(CACHE_ENV)
     return Path(configured) if configured else Path.home() / ".cache" / "gaitfsr" / "subject-fsr"
-
-
-def _perturbation_of(condition: PerturbationCondition) -> Perturbation:
-    """The sinusoidal BOS motion of a detected condition (zero phase, as in Table 1)."""
-    c = condition
-    return perturbation_of(c.kind, c.frequency_hz, c.amplitude_m, c.amplitude_rad)
 
 
 def subject_fsr_key(
@@ -109,7 +100,7 @@ def subject_limits(
     formulation, toe-off state, solver) is unchanged.
     """
     body = winter(height_m, mass_kg, strength)
-    perturbation = _perturbation_of(condition)
+    perturbation = condition.perturbation()
     effective = formulation_with_toe_off(load_formulation_spec(formulation), toe_off)
     # lazy: the collocation engine (CasADi) loads only when a subject FSR is asked for
     from gaitfsr.fsr.ocp.collocation import SolverOptions

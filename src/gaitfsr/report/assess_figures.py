@@ -28,8 +28,9 @@ from matplotlib.figure import Figure
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.measures.exfsr import ExFSR, StepMargin
-from gaitfsr.mocap.states import PerturbationCondition, StepState
+from gaitfsr.mocap.states import StepState
 from gaitfsr.model.perturbation import PerturbationKind
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 from gaitfsr.report.html import EmbeddedFigure, embed_figure
 from gaitfsr.report.measures_figures import exfsr_step_figure, toe_off_states_figure
 from gaitfsr.types import FloatArray
