@@ -4,7 +4,7 @@ Rules (``docs/conventions.md``, "Import contract"):
 
 1. layers, each importing only itself and the layers below it::
 
-       ground (units, errors, jsonio, types, interrupts)
+       ground (units, errors, jsonio, types, choices, interrupts)
        -> model -> {fsr, mocap} -> measures -> report -> pipeline -> live -> cli
        -> the package facade (gaitfsr/__init__.py)
 
@@ -38,6 +38,7 @@ LAYERS: Mapping[str, int] = {
     "errors": 0,
     "jsonio": 0,
     "types": 0,
+    "choices": 0,
     "interrupts": 0,
     "model": 1,
     "fsr": 2,

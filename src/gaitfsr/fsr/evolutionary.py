@@ -75,13 +75,13 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
-from enum import Enum
 from typing import Any
 
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.problem import THESIS_LITERAL, Limit, ReactionConstraint
 from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND, gravity_reason
@@ -163,7 +163,7 @@ class FeasibilityTolerances:
     heel_height_m: float = 0.02
 
 
-class Search(Enum):
+class Search(Choice, what="GA search"):
     """How the evolutionary solver searches the decision vector (docs/evolutionary.md).
 
     ``GA_FIXED`` (default): pymoo's genetic algorithm on Eq. 3.3 / 3.4 with the weights
@@ -178,16 +178,6 @@ class Search(Enum):
     GA_ADAPTIVE = "ga-adaptive"
     GA_FIXED = "ga-fixed"
     CMA_ES_ADAPTIVE = "cma-es-adaptive"
-
-    @classmethod
-    def parse(cls, name: str | Search) -> Search:
-        if isinstance(name, Search):
-            return name
-        for m in cls:
-            if m.value == str(name).strip().lower():
-                return m
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown GA search {name!r}; choose one of: {allowed}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,30 +23,18 @@ import numpy as np
 import pandas as pd
 import scipy.stats
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 
 
-class Group(StrEnum):
+class Group(Choice, StrEnum, what="group"):
     """The thesis's groups (§4.3.2); any other group label is a plain string."""
 
     NON_DISABLED = "non-disabled"
     DISABLED = "disabled"
 
-    @classmethod
-    def recognize(cls, value: str) -> Group | None:
-        text = str(value).strip().lower()
-        return next((m for m in cls if m.value == text), None)
 
-    @classmethod
-    def parse(cls, value: str | Group) -> Group:
-        """The thesis group ``value`` names; InputError for any other label."""
-        found = cls.recognize(value)
-        if found is None:
-            raise InputError(f"unknown group {value!r}; choose one of: non-disabled, disabled")
-        return found
-
-
-class Condition(StrEnum):
+class Condition(Choice, StrEnum, what="condition"):
     """The thesis's perturbation levels: Lp / Hp in Table 4; any other condition label is
     a plain string."""
 
@@ -58,17 +46,12 @@ class Condition(StrEnum):
         return "Lp" if self is Condition.LOW else "Hp"
 
     @classmethod
-    def recognize(cls, value: str) -> Condition | None:
-        text = str(value).strip().lower()
-        return next((m for m in cls if text in (m.value, m.label.lower())), None)
+    def aliases(cls, member: Condition) -> tuple[str, ...]:
+        return (member.label,)
 
     @classmethod
-    def parse(cls, value: str | Condition) -> Condition:
-        """The thesis condition ``value`` names; InputError for any other label."""
-        found = cls.recognize(value)
-        if found is None:
-            raise InputError(f"unknown condition {value!r}; choose one of: low (Lp), high (Hp)")
-        return found
+    def describe(cls, member: Condition) -> str:
+        return f"{member.value} ({member.label})"
 
 
 def _label(value: str, kind: type[Group] | type[Condition], what: str) -> str:

@@ -38,12 +38,12 @@ import itertools
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from enum import Enum
 from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import peak_indices, smooth
 from gaitfsr.mocap.frames import sagittal_axes
@@ -58,22 +58,12 @@ TOE_OFF = "toe_off"
 SIDES = ("left", "right")
 
 
-class EventMethod(Enum):
+class EventMethod(Choice, what="event method"):
     AUTO = "auto"
     FORCEPLATE = "forceplate"
     KINEMATIC = "kinematic"
     ZENI = "zeni"
     FOOT_VELOCITY = "foot-velocity"
-
-    @classmethod
-    def parse(cls, name: str | EventMethod) -> EventMethod:
-        if isinstance(name, EventMethod):
-            return name
-        for member in cls:
-            if member.value == str(name).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown event method {name!r}; choose one of: {allowed}")
 
 
 class EventDetector(Protocol):

@@ -27,13 +27,13 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass
-from enum import Enum
 from importlib import resources
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError, require_finite_positive
 from gaitfsr.model.anthropometry import BodyParameters, StrengthProfile
 from gaitfsr.model.backend import NUMPY, Ops
@@ -74,7 +74,7 @@ _PROFILE_ROW: dict[StrengthProfile, tuple[str, str]] = {
 _COEFFICIENTS = ("c1", "c2", "c3", "c4", "c5", "c6", "b1", "k1", "b2", "k2")
 
 
-class ActivationModel(Enum):
+class ActivationModel(Choice, what="activation model"):
     """Which first-order activation law drives ``a`` from the excitation ``u``."""
 
     #: Eq. 3.2 (the model of thesis ch. 3): ``da/dt = (u - a) / t_act``.
@@ -224,7 +224,7 @@ def actuator_parameters(
     ``passive_damping_nms_per_rad`` adds viscous joint damping; Anderson et al.'s passive
     moments are purely elastic, hence the default 0 (docs/actuators.md).
     """
-    model = _parse_activation(activation)
+    model = ActivationModel.parse(activation)
     t_act = require_finite_positive("activation_time_s", activation_time_s, "s")
     t_rise = require_finite_positive("rise_time_s", rise_time_s, "s")
     t_fall = require_finite_positive("fall_time_s", fall_time_s, "s")
@@ -257,16 +257,6 @@ def actuator_parameters(
             f"activation {model.value} with Thelen 2003 time constants"
         ),
     )
-
-
-def _parse_activation(value: ActivationModel | str) -> ActivationModel:
-    if isinstance(value, ActivationModel):
-        return value
-    for member in ActivationModel:
-        if member.value == str(value).strip().lower():
-            return member
-    allowed = ", ".join(m.value for m in ActivationModel)
-    raise InputError(f"unknown activation model {value!r}; choose one of: {allowed}")
 
 
 def _const(values: FloatArray, like: Any) -> Any:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.model.indices import Segment
 from gaitfsr.units import Normalization
@@ -53,7 +53,7 @@ def _require_body_value(
     return number
 
 
-class StrengthProfile(Enum):
+class StrengthProfile(Choice, what="strength profile"):
     """Joint-strength groups of Anderson, Madigan & Nussbaum (2007, J Biomech 40:3105)."""
 
     YOUNG_MALE = "young-male"
@@ -62,17 +62,6 @@ class StrengthProfile(Enum):
     MIDDLE_FEMALE = "middle-female"
     OLDER_MALE = "older-male"
     OLDER_FEMALE = "older-female"
-
-    @classmethod
-    def parse(cls, name: str | StrengthProfile) -> StrengthProfile:
-        """Accept an enum member or its hyphenated name; raise InputError otherwise."""
-        if isinstance(name, StrengthProfile):
-            return name
-        for member in cls:
-            if member.value == str(name).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown strength profile {name!r}; choose one of: {allowed}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any
 
 import numpy as np
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.model.anthropometry import BodyParameters, FootGeometry
 from gaitfsr.model.backend import NUMPY, Ops
@@ -76,7 +76,7 @@ DEFAULT_TRANSITION_VELOCITY_M_S = 0.01
 _MAX_ELEMENTS = 200
 
 
-class NormalClamp(Enum):
+class NormalClamp(Choice, what="clamp"):
     """How the non-physical pulling force of Eq. A1's damping term is handled."""
 
     #: With ``S`` the spring term and ``D`` the damping term of Eq. A1: ``F = S + D`` when
@@ -88,7 +88,7 @@ class NormalClamp(Enum):
     NONE = "none"
 
 
-class FrictionModel(Enum):
+class FrictionModel(Choice, what="friction"):
     """Horizontal (tangential) force model of an element."""
 
     #: Brown & McPhee (2016, J Comput Nonlinear Dyn 11:054502), dry part:
@@ -206,8 +206,8 @@ def contact_parameters(
             "set them equal for plain Coulomb friction"
         )
     v_s = require_finite_positive("transition_velocity_m_s", transition_velocity_m_s, "m/s")
-    clamp_kind = _parse(NormalClamp, clamp, "clamp")
-    friction_kind = _parse(FrictionModel, friction, "friction")
+    clamp_kind = NormalClamp.parse(clamp)
+    friction_kind = FrictionModel.parse(friction)
     params = ContactParameters(
         n_elements=int(n_elements),
         total_amplitude_n=total,
@@ -235,16 +235,6 @@ def contact_parameters(
             f"({weight_n:.0f} N) below the element force cap; use a larger value"
         )
     return params
-
-
-def _parse(enum: Any, value: Any, name: str) -> Any:
-    if isinstance(value, enum):
-        return value
-    for member in enum:
-        if member.value == str(value).strip().lower():
-            return member
-    allowed = ", ".join(m.value for m in enum)
-    raise InputError(f"unknown {name} {value!r}; choose one of: {allowed}")
 
 
 def element_points_in_foot(foot: FootGeometry, n_elements: int) -> FloatArray:

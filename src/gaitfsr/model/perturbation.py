@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 from gaitfsr.types import FloatArray
 from gaitfsr.units import G
@@ -74,7 +75,7 @@ def _require_bounded(name: str, value: float, high: float, unit: str, thesis: st
     return number
 
 
-class PerturbationKind(Enum):
+class PerturbationKind(Choice, what="perturbation kind"):
     """What the thesis's tables are indexed by (Tables 1-2), plus the general cases."""
 
     NONE = "none"
@@ -82,16 +83,6 @@ class PerturbationKind(Enum):
     ROTATION = "rotation"
     COMBINED = "combined"
     RECORDED = "recorded"
-
-    @classmethod
-    def parse(cls, name: str | PerturbationKind) -> PerturbationKind:
-        if isinstance(name, PerturbationKind):
-            return name
-        for member in cls:
-            if member.value == str(name).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown perturbation kind {name!r}; choose one of: {allowed}")
 
 
 class Axis(Enum):

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 
 
@@ -50,7 +51,7 @@ class FSRSpec:
         return str(self.choice.value)
 
 
-class ToeOffChoice(Enum):
+class ToeOffChoice(Choice, what="--toe-off"):
     """Where the subject FSR's toe-off state comes from (``--toe-off``)."""
 
     #: measured in the assessed trial(s) (``mocap/toe_off_state.py``); the formulation's
@@ -60,13 +61,8 @@ class ToeOffChoice(Enum):
     DEFAULT = "default"
 
     @classmethod
-    def parse(cls, value: str | ToeOffChoice) -> ToeOffChoice:
-        if isinstance(value, ToeOffChoice):
-            return value
-        for member in cls:
-            if member.value == str(value).strip().lower():
-                return member
-        raise InputError(
-            f"--toe-off {value!r}: choose 'measured' (from the assessed trials) or 'default' "
+    def unknown(cls, text: object) -> str:
+        return (
+            f"--toe-off {text!r}: choose 'measured' (from the assessed trials) or 'default' "
             "(the formulation's own toe-off box)"
         )

@@ -3,12 +3,10 @@ both solvers (collocation, evolutionary)."""
 
 from __future__ import annotations
 
-from enum import Enum
-
-from gaitfsr.errors import InputError
+from gaitfsr.choices import Choice
 
 
-class PointStatus(Enum):
+class PointStatus(Choice, what="point status"):
     """Outcome of one boundary point: solved (a number), infeasible (a property of the
     problem, with the reason) or failed (the solver's message; a sweep may retry it)."""
 
@@ -17,11 +15,5 @@ class PointStatus(Enum):
     FAILED = "failed"
 
     @classmethod
-    def parse(cls, text: str | PointStatus) -> PointStatus:
-        if isinstance(text, PointStatus):
-            return text
-        for member in cls:
-            if member.value == str(text).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown point status {text!r}; expected one of: {allowed}")
+    def choices_text(cls) -> str:
+        return f"expected one of: {cls.listing()}"

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError
 from gaitfsr.model.anthropometry import (
     THESIS_HEIGHT_M,
@@ -60,23 +61,13 @@ class ContactMode(Enum):
     SOFT = "soft"
 
 
-class ContactChoice(Enum):
+class ContactChoice(Choice, what="contact choice"):
     """What a condition file asks for: one mode, both, or both only where the BOS exceeds g."""
 
     STRICT = "strict"
     SOFT = "soft"
     BOTH = "both"
     AUTO = "auto"
-
-    @classmethod
-    def parse(cls, text: str | ContactChoice) -> ContactChoice:
-        if isinstance(text, ContactChoice):
-            return text
-        for member in cls:
-            if member.value == str(text).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown contact choice {text!r}; choose one of: {allowed}")
 
 
 @dataclass(frozen=True, slots=True)
