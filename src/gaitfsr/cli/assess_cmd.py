@@ -23,7 +23,17 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from gaitfsr.cli.common import add_json_flag, add_nlp_solver_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import (
+    add_body_overrides,
+    add_formulation_flag,
+    add_fsr_flag,
+    add_json_flag,
+    add_markers_flag,
+    add_nlp_solver_flag,
+    add_strength_flag,
+    add_workers_flag,
+)
 from gaitfsr.errors import EXIT_OK
 from gaitfsr.mocap.events import EventMethod
 
@@ -95,21 +105,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     assess.add_argument("trial", help="a C3D or TRC file, or a folder of them")
-    assess.add_argument(
-        "--height", type=float, default=None, help="body height, m (overrides the file's)"
-    )
-    assess.add_argument("--mass", type=float, default=None, help="body mass, kg (overrides)")
-    assess.add_argument(
-        "--markers",
-        default=None,
-        metavar="PRESET|FILE",
-        help="marker set preset name or a TOML mapping file (default: detected)",
-    )
-    assess.add_argument(
-        "--fsr",
-        default="thesis",
-        metavar="thesis|subject|DIR",
-        help="FSR limits: the thesis's Table 2 (default), the subject's own (computed, "
+    add_body_overrides(assess, "body height, m (overrides the file's)", "body mass, kg (overrides)")
+    add_markers_flag(assess, "marker set preset name or a TOML mapping file (default: detected)")
+    add_fsr_flag(
+        assess,
+        "FSR limits: the thesis's Table 2 (default), the subject's own (computed, "
         "cached), or a folder of precomputed FSR results",
     )
     assess.add_argument(
@@ -122,10 +122,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="gait-event detection (default auto: force plates where they saw the event, "
         "kinematics elsewhere)",
     )
-    assess.add_argument(
-        "--strength",
-        default="young-male",
-        help="joint-strength profile for --fsr subject (Anderson et al. 2007): "
+    add_strength_flag(
+        assess,
+        "joint-strength profile for --fsr subject (Anderson et al. 2007): "
         "young|middle|older-male|female (default young-male)",
     )
     add_subject_fsr_options(assess, "the assessed trial's")
@@ -150,16 +149,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="CSV: participant,group,condition,trial[,height_m,mass_kg,perturbation]",
     )
     cohort.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    cohort.add_argument(
-        "--workers",
-        type=_positive_int,
-        default=None,
-        metavar="N",
-        help="parallel processes (default: all cores)",
+    add_workers_flag(
+        cohort, "parallel processes (default: all cores)", type=_positive_int, metavar="N"
     )
-    cohort.add_argument(
-        "--fsr", default="thesis", metavar="thesis|subject|DIR", help="as for `assess`"
-    )
+    add_fsr_flag(cohort, "as for `assess`")
     add_subject_fsr_options(cohort, "each participant's (pooled over their trials)")
     cohort.add_argument(
         "--restart", action="store_true", help="recompute every trial (ignore saved results)"
@@ -171,11 +164,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def add_subject_fsr_options(parser: argparse.ArgumentParser, whose: str) -> None:
     """``--formulation`` and ``--toe-off``: how ``--fsr subject`` computes the region."""
-    parser.add_argument(
-        "--formulation",
-        default=None,
-        metavar="FILE",
-        help="with --fsr subject: the FSR problem's modelling choices (TOML or JSON with "
+    add_formulation_flag(
+        parser,
+        "with --fsr subject: the FSR problem's modelling choices (TOML or JSON with "
         "FSRFormulation's fields, or a `gaitfsr fsr compute` result JSON; docs/fsr.md)",
     )
     parser.add_argument(

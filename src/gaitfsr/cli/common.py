@@ -1,4 +1,5 @@
-"""Shared pieces of the sub-commands: option parsing and output."""
+"""Shared pieces of the sub-commands: ranges, the body from its flags, and output (the
+flags themselves: :mod:`gaitfsr.cli.flags`)."""
 
 from __future__ import annotations
 
@@ -33,53 +34,6 @@ def one_line_warnings() -> None:
         return f"gaitfsr: warning: {message}\n"
 
     warnings.formatwarning = formatted
-
-
-def add_json_flag(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
-
-
-#: ``fsr.collocation.NLP_SOLVERS``, written out so that the CLI starts without CasADi.
-NLP_SOLVER_CHOICES = ("ipopt", "fatrop")
-
-
-def add_nlp_solver_flag(parser: argparse.ArgumentParser, applies: str = "") -> None:
-    """``--nlp-solver ipopt|fatrop``: the NLP solver of each boundary point."""
-    parser.add_argument(
-        "--nlp-solver",
-        choices=NLP_SOLVER_CHOICES,
-        default="ipopt",
-        help=f"{applies}the NLP solver of each boundary point: ipopt (default) or fatrop "
-        "(the same NLP stage by stage; a point it cannot solve falls back to IPOPT, and "
-        "its message says so; docs/fsr.md)",
-    )
-
-
-def add_body_options(parser: argparse.ArgumentParser, required: bool = False) -> None:
-    parser.add_argument(
-        "--height",
-        type=float,
-        default=None if required else 1.8,
-        help="body height in metres (default 1.8, the thesis's body)",
-    )
-    parser.add_argument(
-        "--mass",
-        type=float,
-        default=None if required else 80.0,
-        help="body mass in kg (default 80, the thesis's body)",
-    )
-    parser.add_argument(
-        "--strength",
-        default="young-male",
-        help="strength profile (Anderson et al. 2007): young|middle|older"
-        "-male|female (default young-male)",
-    )
-    parser.add_argument(
-        "--strength-scale",
-        type=float,
-        default=1.0,
-        help="multiplies every joint's maximum torque (default 1)",
-    )
 
 
 def body_from_args(args: argparse.Namespace) -> BodyParameters:

@@ -8,7 +8,8 @@ from collections import Counter
 from rich.console import Console
 from rich.table import Table
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import add_json_flag
 from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.io.c3d import read_trial
 

@@ -11,12 +11,15 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cli.common import (
+from gaitfsr.cli.common import emit_json, parse_range
+from gaitfsr.cli.flags import (
     add_body_options,
+    add_formulation_flag,
     add_json_flag,
     add_nlp_solver_flag,
-    emit_json,
-    parse_range,
+    add_positions_flag,
+    add_refinement_flags,
+    add_workers_flag,
 )
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
@@ -80,30 +83,19 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         '"pivot_xy_m": [x, y]}',
     )
     add_body_options(p)
-    p.add_argument(
-        "--positions",
-        default="-2.25:0:10",
-        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
-    )
+    add_positions_flag(p, "-2.25:0:10")
     p.add_argument("--limits", default="lower,upper", help="lower, upper or lower,upper")
-    p.add_argument(
-        "--no-refine",
-        action="store_true",
-        help="collocation: do not re-solve points that look like poorer local optima "
+    add_refinement_flags(
+        p,
+        "collocation: do not re-solve points that look like poorer local optima "
         "than their neighbours",
-    )
-    p.add_argument(
-        "--no-seed-anchors",
-        action="store_true",
-        help="collocation, under a perturbation: solve each limit's first point from the "
+        "collocation, under a perturbation: solve each limit's first point from the "
         "guesses only, not also from the unperturbed solution there",
     )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="collocation: processes, one limit each (default: every core, at most 2; "
+    add_workers_flag(
+        p,
+        "collocation: processes, one limit each (default: every core, at most 2; "
         "1 solves both limits in this process; the answers are the same)",
     )
     p.add_argument(
@@ -112,11 +104,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="hard (default): compressive stance-toe reaction as a constraint; soft: the "
         "thesis's penalty (overrides the --formulation file's)",
     )
-    p.add_argument(
-        "--formulation",
-        default=None,
-        metavar="FILE",
-        help="modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
+    add_formulation_flag(
+        p,
+        "modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
         "toe-off posture; or a result JSON to repeat its choices): docs/fsr.md",
     )
     p.add_argument(

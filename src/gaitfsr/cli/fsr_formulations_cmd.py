@@ -7,7 +7,8 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import add_json_flag
 from gaitfsr.fsr.ocp.problem import formulation_presets
 
 

@@ -14,7 +14,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from gaitfsr.cli.common import add_json_flag, add_nlp_solver_flag, emit_json, parse_range
+from gaitfsr.cli.common import emit_json, parse_range
+from gaitfsr.cli.flags import (
+    add_formulation_flag,
+    add_json_flag,
+    add_nlp_solver_flag,
+    add_positions_flag,
+    add_refinement_flags,
+    add_workers_flag,
+)
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
 from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND
 from gaitfsr.fsr.points.status import PointStatus
@@ -46,22 +54,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "penalty) or a CSV/TOML file of conditions (docs/sweeps.md lists the columns)",
     )
     p.add_argument("--out", required=True, type=Path, help="output directory (and cache)")
-    p.add_argument(
-        "--positions",
-        default=None,
-        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
-    )
+    add_positions_flag(p, None)
     p.add_argument(
         "--solver",
         choices=[s.value for s in SolverName],
         default=SolverName.COLLOCATION.value,
         help="boundary-point solver (default collocation; evolutionary = the thesis's GA)",
     )
-    p.add_argument(
-        "--formulation",
-        default=None,
-        metavar="FILE",
-        help="collocation: modelling choices for every condition (TOML or JSON, as for "
+    add_formulation_flag(
+        p,
+        "collocation: modelling choices for every condition (TOML or JSON, as for "
         "fsr compute; its toe_reaction is ignored: each condition's contact decides). "
         "Part of every cache key",
     )
@@ -72,19 +74,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="solve every point from the solver's own guesses instead of warm-starting it "
         "from its neighbour's solution (slower; points fully independent)",
     )
-    p.add_argument(
-        "--no-refine",
-        action="store_true",
-        help="do not re-solve points that look like poorer local optima than their "
+    add_refinement_flags(
+        p,
+        "do not re-solve points that look like poorer local optima than their "
         "neighbours (docs/sweeps.md)",
-    )
-    p.add_argument(
-        "--no-seed-anchors",
-        action="store_true",
-        help="solve the first point of each perturbed condition from the guesses only, not "
+        "solve the first point of each perturbed condition from the guesses only, not "
         "also from the unperturbed condition's solution (docs/sweeps.md, 'Anchors')",
     )
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    add_workers_flag(p, "local processes (default: all)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, help="start a Dask LocalCluster of N")
     p.add_argument(

@@ -9,7 +9,8 @@ import sys
 from rich.console import Console
 from rich.table import Table
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import add_json_flag
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
 from gaitfsr.fsr.published.tables import SOURCES, TABLE1_SOURCE, TABLE2_SOURCE, fsr_limits

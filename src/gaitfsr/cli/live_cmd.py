@@ -12,7 +12,14 @@ import sys
 import threading
 from typing import Any
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import (
+    add_body_overrides,
+    add_fsr_flag,
+    add_json_flag,
+    add_markers_flag,
+    add_strength_flag,
+)
 from gaitfsr.errors import EXIT_OK, InputError
 from gaitfsr.jsonio import to_json
 
@@ -67,24 +74,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     live.add_argument("--lsl", required=True, metavar="NAME", help="the LSL stream's name")
-    live.add_argument("--height", type=float, default=None, help="body height, m")
-    live.add_argument("--mass", type=float, default=None, help="body mass, kg")
+    add_body_overrides(live, "body height, m", "body mass, kg")
     live.add_argument(
         "--leg-length", type=float, default=None, help="leg length, m (default 0.530 x height)"
     )
-    live.add_argument(
-        "--markers",
-        default=None,
-        metavar="PRESET|FILE",
-        help="marker set preset or TOML mapping, as for assess (default: detected)",
-    )
-    live.add_argument(
-        "--fsr",
-        default="thesis",
-        metavar="thesis|subject|DIR",
-        help="FSR limits, as for assess (default thesis: Table 2)",
-    )
-    live.add_argument("--strength", default="young-male", help="with --fsr subject")
+    add_markers_flag(live, "marker set preset or TOML mapping, as for assess (default: detected)")
+    add_fsr_flag(live, "FSR limits, as for assess (default thesis: Table 2)")
+    add_strength_flag(live, "with --fsr subject")
     live.add_argument(
         "--perturbation",
         choices=("none", "vertical", "rotation"),

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from gaitfsr.cli.common import add_json_flag, emit_json
+from gaitfsr.cli.common import emit_json
+from gaitfsr.cli.flags import add_body_overrides, add_json_flag, add_markers_flag
 from gaitfsr.errors import InputError
 from gaitfsr.jsonio import require_writable
 from gaitfsr.mocap.com import ComMethod
@@ -33,14 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("trial", help="C3D or TRC file")
     p.add_argument("--out", required=True, help="CSV file to write")
-    p.add_argument(
-        "--height", type=float, default=None, help="body height, m (default: the file's)"
+    add_body_overrides(
+        p, "body height, m (default: the file's)", "body mass, kg (default: the file's)"
     )
-    p.add_argument("--mass", type=float, default=None, help="body mass, kg (default: the file's)")
-    p.add_argument(
-        "--markers",
-        default=None,
-        help="marker set: plug-in-gait | thesis-plates | FILE.toml (default: detected)",
+    add_markers_flag(
+        p, "marker set: plug-in-gait | thesis-plates | FILE.toml (default: detected)", metavar=None
     )
     p.add_argument(
         "--com-method",

@@ -4,13 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from gaitfsr.cli.common import (
-    add_body_options,
-    add_json_flag,
-    body_from_args,
-    emit_json,
-    print_segment_table,
-)
+from gaitfsr.cli.common import body_from_args, emit_json, print_segment_table
+from gaitfsr.cli.flags import add_body_options, add_json_flag
 from gaitfsr.cli.model_swing_cmd import register_swing
 
 

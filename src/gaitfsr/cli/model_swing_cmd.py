@@ -8,13 +8,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from gaitfsr.cli.common import (
-    add_body_options,
-    add_json_flag,
-    body_from_args,
-    emit_json,
-    print_segment_table,
-)
+from gaitfsr.cli.common import body_from_args, emit_json, print_segment_table
+from gaitfsr.cli.flags import add_body_options, add_json_flag
 
 
 def register_swing(model_sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -1,0 +1,115 @@
+"""The flags several sub-commands share, each defined once: its name, type, default and
+metavar here; its help text given by the command where the flag means something narrower
+there (``--strength`` "with --fsr subject").
+
+What a flag's text means is decided below the CLI (the pipeline's and the model's
+``parse`` functions); these helpers only declare the flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from typing import Any
+
+#: ``fsr.collocation.NLP_SOLVERS``, written out so that the CLI starts without CasADi.
+NLP_SOLVER_CHOICES = ("ipopt", "fatrop")
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
+
+
+def add_nlp_solver_flag(parser: argparse.ArgumentParser, applies: str = "") -> None:
+    """``--nlp-solver ipopt|fatrop``: the NLP solver of each boundary point."""
+    parser.add_argument(
+        "--nlp-solver",
+        choices=NLP_SOLVER_CHOICES,
+        default="ipopt",
+        help=f"{applies}the NLP solver of each boundary point: ipopt (default) or fatrop "
+        "(the same NLP stage by stage; a point it cannot solve falls back to IPOPT, and "
+        "its message says so; docs/fsr.md)",
+    )
+
+
+def add_strength_flag(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--strength PROFILE`` (Anderson et al. 2007), default young-male."""
+    parser.add_argument("--strength", default="young-male", help=help)
+
+
+def add_body_options(parser: argparse.ArgumentParser, required: bool = False) -> None:
+    """The body a command builds itself: ``--height --mass --strength --strength-scale``,
+    the thesis's body by default."""
+    parser.add_argument(
+        "--height",
+        type=float,
+        default=None if required else 1.8,
+        help="body height in metres (default 1.8, the thesis's body)",
+    )
+    parser.add_argument(
+        "--mass",
+        type=float,
+        default=None if required else 80.0,
+        help="body mass in kg (default 80, the thesis's body)",
+    )
+    add_strength_flag(
+        parser,
+        "strength profile (Anderson et al. 2007): young|middle|older"
+        "-male|female (default young-male)",
+    )
+    parser.add_argument(
+        "--strength-scale",
+        type=float,
+        default=1.0,
+        help="multiplies every joint's maximum torque (default 1)",
+    )
+
+
+def add_body_overrides(parser: argparse.ArgumentParser, height_help: str, mass_help: str) -> None:
+    """``--height`` (m) and ``--mass`` (kg) over a trial's own subject: ``None`` unless given."""
+    parser.add_argument("--height", type=float, default=None, help=height_help)
+    parser.add_argument("--mass", type=float, default=None, help=mass_help)
+
+
+def add_markers_flag(
+    parser: argparse.ArgumentParser, help: str, metavar: str | None = "PRESET|FILE"
+) -> None:
+    """``--markers``: a marker-set preset name or a TOML mapping file; ``None``: detected."""
+    parser.add_argument("--markers", default=None, metavar=metavar, help=help)
+
+
+def add_fsr_flag(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--fsr thesis|subject|DIR`` (``pipeline.options.FSRSpec``), default thesis."""
+    parser.add_argument("--fsr", default="thesis", metavar="thesis|subject|DIR", help=help)
+
+
+def add_formulation_flag(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--formulation FILE``: the FSR problem's modelling choices (TOML or JSON)."""
+    parser.add_argument("--formulation", default=None, metavar="FILE", help=help)
+
+
+def add_positions_flag(parser: argparse.ArgumentParser, default: str | None) -> None:
+    """``--positions START:STOP:COUNT``: the x_nd grid of the boundary points."""
+    parser.add_argument(
+        "--positions",
+        default=default,
+        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
+    )
+
+
+def add_refinement_flags(
+    parser: argparse.ArgumentParser, no_refine_help: str, no_seed_anchors_help: str
+) -> None:
+    """``--no-refine`` and ``--no-seed-anchors``: the point policy's refinement and anchors."""
+    parser.add_argument("--no-refine", action="store_true", help=no_refine_help)
+    parser.add_argument("--no-seed-anchors", action="store_true", help=no_seed_anchors_help)
+
+
+def add_workers_flag(
+    parser: argparse.ArgumentParser,
+    help: str,
+    type: Callable[[str], Any] = int,
+    metavar: str | None = None,
+) -> None:
+    """``--workers N``: local processes; ``None`` lets the command choose."""
+    parser.add_argument("--workers", type=type, default=None, metavar=metavar, help=help)
