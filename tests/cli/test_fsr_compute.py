@@ -302,3 +302,8 @@ def test_the_perturbation_ranges_admit_every_thesis_condition_with_margin() -> N
     assert MAX_AMPLITUDE_M >= 3 * max(THESIS_VERTICAL_AMPLITUDES_CM) / 100
     assert MAX_AMPLITUDE_DEG >= 3 * max(THESIS_ROTATION_AMPLITUDES_DEG)
     assert MAX_FREQUENCY_HZ >= 6 * max(THESIS_FREQUENCIES_HZ)
+
+
+def test_height_out_of_the_body_range_names_the_range(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["fsr", "compute", "--height", "175"]) == 2  # centimetres for metres
+    assert "must lie in [0.5, 2.5] m" in capsys.readouterr().err

@@ -71,19 +71,24 @@ def test_cli_bad_input_exit_code_2(capsys: pytest.CaptureFixture[str]) -> None:
 def test_one_body_range_for_every_reader_and_command(
     tmp_path: Path, height: float, mass: float
 ) -> None:
-    """The model, assess, kinematics, C3D metadata and sweep condition files refuse the
-    same bodies (model/anthropometry.py), and accept the same ones."""
+    """The model, assess, kinematics, C3D metadata, sweep condition files and cohort
+    manifests refuse the same bodies (model/anthropometry.py), and accept the same ones."""
     from gaitfsr.cli.mocap_cmd import subject_for
     from gaitfsr.fsr.sweep.conditions import load_conditions
     from gaitfsr.mocap.io import c3d
     from gaitfsr.mocap.io.trial import Subject
-    from gaitfsr.model import anthropometry
-    from gaitfsr.pipeline import cohort as cohort_run
     from gaitfsr.pipeline.assess import body_values
+    from gaitfsr.pipeline.cohort import read_manifest
 
     trial: Any = SimpleNamespace(subject=Subject(), path="t.c3d")
     conditions = tmp_path / "c.csv"
     conditions.write_text(f"kind,height_m,mass_kg\nnone,{height},{mass}\n", encoding="utf-8")
+    (tmp_path / "t.c3d").touch()
+    manifest = tmp_path / "m.csv"
+    manifest.write_text(
+        f"participant,group,condition,trial,height_m,mass_kg\np,g,c,t.c3d,{height},{mass}\n",
+        encoding="utf-8",
+    )
     params = {"PROCESSING": {"HEIGHT": np.array([height * 1000.0]), "BODYMASS": np.array([mass])}}
     checks = [
         lambda: winter(height, mass),
@@ -92,6 +97,7 @@ def test_one_body_range_for_every_reader_and_command(
         lambda: subject_for(trial, height, mass),
         lambda: c3d._subject("t.c3d", params),
         lambda: load_conditions(conditions),
+        lambda: read_manifest(manifest),
     ]
     for check in checks:
         with pytest.raises(InputError, match=r"\[0\.5, 2\.5\] m|\[10, 300\] kg"):
@@ -99,5 +105,8 @@ def test_one_body_range_for_every_reader_and_command(
     ok = {"PROCESSING": {"HEIGHT": np.array([2500.0]), "BODYMASS": np.array([10.0])}}
     assert c3d._subject("t.c3d", ok).mass_kg == 10.0
     assert subject_for(trial, 0.5, 300.0).mass_kg == 300.0
-    assert cohort_run.HEIGHT_RANGE_M is anthropometry.HEIGHT_RANGE_M
-    assert cohort_run.MASS_RANGE_KG is anthropometry.MASS_RANGE_KG
+    manifest.write_text(
+        "participant,group,condition,trial,height_m,mass_kg\np,g,c,t.c3d,0.5,300\n",
+        encoding="utf-8",
+    )
+    assert read_manifest(manifest)[0].mass_kg == 300.0

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cli.common import emit_json, parse_range
+from gaitfsr.cli.common import body_from_args, emit_json, parse_range
 from gaitfsr.cli.flags import (
     add_body_options,
     add_formulation_flag,
@@ -23,11 +23,6 @@ from gaitfsr.cli.flags import (
 )
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
-from gaitfsr.model.anthropometry import (
-    require_plausible_height,
-    require_plausible_mass,
-    winter,
-)
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
     TRACK_COLUMNS,
@@ -183,9 +178,7 @@ def run(args: argparse.Namespace) -> int:
     from gaitfsr.fsr.points.result import FSRPoint
     from gaitfsr.fsr.region import compute_fsr
 
-    height = require_plausible_height(args.height, "--height")
-    mass = require_plausible_mass(args.mass, "--mass")
-    body = winter(height, mass, args.strength, args.strength_scale)
+    body = body_from_args(args)  # the model's one body range checks --height and --mass
     perturbation = perturbation_from_args(args)
     positions = parse_range(args.positions)
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]

@@ -26,31 +26,60 @@ HEIGHT_RANGE_M = (0.5, 2.5)
 MASS_RANGE_KG = (10.0, 300.0)
 
 
-def require_plausible_height(value: float, name: str = "height_m") -> float:
+def require_plausible_height(
+    value: float | str, name: str = "height_m", *, where: str = "", blank: str = ""
+) -> float:
     """``value`` as a float if it lies in :data:`HEIGHT_RANGE_M`, else an InputError
-    naming ``name`` (a flag, a column or a file's field) and the range."""
-    return _require_body_value(name, value, HEIGHT_RANGE_M, "m", "a height in metres")
+    naming ``name`` (a flag, a column or a file's field) and the range.
+
+    ``where`` opens the message (a manifest's ``"FILE: line N: "``); ``blank``, for a
+    reader whose cell may be left empty, says what an empty one means (``"use the file's
+    metadata"``).
+    """
+    return _require_body_value(
+        name, value, HEIGHT_RANGE_M, "m", "a height in metres", where=where, blank=blank
+    )
 
 
-def require_plausible_mass(value: float, name: str = "mass_kg") -> float:
-    """``value`` as a float if it lies in :data:`MASS_RANGE_KG`, else an InputError."""
-    return _require_body_value(name, value, MASS_RANGE_KG, "kg", "a mass in kilograms")
+def require_plausible_mass(
+    value: float | str, name: str = "mass_kg", *, where: str = "", blank: str = ""
+) -> float:
+    """``value`` as a float if it lies in :data:`MASS_RANGE_KG`, else an InputError
+    (``where`` and ``blank`` as for :func:`require_plausible_height`)."""
+    return _require_body_value(
+        name, value, MASS_RANGE_KG, "kg", "a mass in kilograms", where=where, blank=blank
+    )
 
 
 def _require_body_value(
-    name: str, value: float, bounds: tuple[float, float], unit: str, what: str
+    name: str,
+    value: float | str,
+    bounds: tuple[float, float],
+    unit: str,
+    what: str,
+    *,
+    where: str,
+    blank: str,
 ) -> float:
+    low, high = bounds
     try:
         number = float(value)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be {what}, got {value!r}") from exc
-    low, high = bounds
-    if not low <= number <= high:  # also refuses NaN
+        if blank:
+            number = math.nan  # refused below, with the range
+        else:
+            raise InputError(f"{where}{name} must be {what}, got {value!r}") from exc
+    if low <= number <= high:  # also refuses NaN
+        return number
+    if blank:
         raise InputError(
-            f"{name} must lie in [{low:g}, {high:g}] {unit} (a walking child or adult), "
-            f"got {value!r}; give {what}"
+            f"{where}{name} must be a number in [{low:g}, {high:g}] {unit} "
+            f"(or empty to {blank}), got {value!r}"
         )
-    return number
+    raise InputError(
+        f"{where}{name} must lie in [{low:g}, {high:g}] {unit} (a walking child or adult), "
+        f"got {value!r}; give {what}"
+    )
 
 
 class StrengthProfile(Choice, what="strength profile"):

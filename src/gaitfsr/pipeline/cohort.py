@@ -52,7 +52,7 @@ from gaitfsr.measures.cohort import (
 )
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.states import PerturbationCondition
-from gaitfsr.model.anthropometry import HEIGHT_RANGE_M, MASS_RANGE_KG
+from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 from gaitfsr.model.toe_off import ToeOffState
 from gaitfsr.pipeline.assess import assess_trial, measure_trials_toe_off
 from gaitfsr.pipeline.options import FSRChoice, FSRSpec, ToeOffChoice
@@ -109,22 +109,15 @@ class ManifestRow:
         return out
 
 
-def _optional_number(
-    text: str, column: str, line: int, manifest: Path, low: float, high: float, unit: str
+def _optional_body_value(
+    text: str, check: Callable[..., float], column: str, line: int, manifest: Path
 ) -> float | None:
+    """A manifest's height or mass cell: empty (the trial's own metadata) or a value the
+    model's one body range (``check``) accepts."""
     text = text.strip()
     if not text:
         return None
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and low <= value <= high):
-        raise InputError(
-            f"{manifest}: line {line}: {column} must be a number in [{low:g}, {high:g}] {unit} "
-            f"(or empty to use the file's metadata), got {text!r}"
-        )
-    return value
+    return check(text, column, where=f"{manifest}: line {line}: ", blank="use the file's metadata")
 
 
 def read_manifest(path: str | Path) -> tuple[ManifestRow, ...]:
@@ -221,11 +214,11 @@ def read_manifest(path: str | Path) -> tuple[ManifestRow, ...]:
                 group=group,
                 condition=condition,
                 trial=trial,
-                height_m=_optional_number(
-                    values.get("height_m", ""), "height_m", line, manifest, *HEIGHT_RANGE_M, "m"
+                height_m=_optional_body_value(
+                    values.get("height_m", ""), require_plausible_height, "height_m", line, manifest
                 ),
-                mass_kg=_optional_number(
-                    values.get("mass_kg", ""), "mass_kg", line, manifest, *MASS_RANGE_KG, "kg"
+                mass_kg=_optional_body_value(
+                    values.get("mass_kg", ""), require_plausible_mass, "mass_kg", line, manifest
                 ),
                 line=line,
                 perturbation=perturbation,
