@@ -266,3 +266,12 @@ def test_a_solve_stops_at_the_iteration_limit_it_is_given() -> None:
     for bad in ({"max_iter": 0}, {"warm_start_max_iter": 0}, {"warm_start_max_iter": 2.5}):
         with pytest.raises(InputError, match="must be an integer"):
             SolverOptions(**bad)  # type: ignore[arg-type]
+
+
+def test_iteration_limit_of_one_solve() -> None:
+    options = SolverOptions(max_iter=40)
+    assert options.iteration_limit(None) == 40
+    assert options.iteration_limit(7) == 7
+    for bad in (0, 2.5, "9"):
+        with pytest.raises(InputError, match="max_iter must be an integer >= 1"):
+            options.iteration_limit(bad)  # type: ignore[arg-type]

@@ -199,6 +199,14 @@ class SolverOptions:
                 f"got {self.nlp_solver!r}"
             )
 
+    def iteration_limit(self, max_iter: int | None) -> int:
+        """The iteration limit of one solve: ``max_iter`` where given, else :attr:`max_iter`."""
+        if max_iter is None:
+            return self.max_iter
+        if not isinstance(max_iter, int) or max_iter < 1:
+            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        return max_iter
+
     def fatrop_options(self, warm: bool, max_iter: int | None = None) -> dict[str, Any]:
         """FATROP's options: IPOPT's equivalents where FATROP has them."""
         opts: dict[str, Any] = {
@@ -301,6 +309,28 @@ def make_nlpsol(
         return ca.nlpsol(name, plugin, nlp, opts)
 
     return compiled_nlpsol(name, plugin, nlp, opts, (options.jit_flags,))
+
+
+def cached_nlpsol(
+    solvers: dict[tuple[bool, int], ca.Function],
+    key: tuple[bool, int],
+    name: str,
+    plugin: str,
+    nlp: dict[str, Any],
+    opts: dict[str, Any],
+    options: SolverOptions,
+) -> ca.Function:
+    """The solver of one NLP for ``key`` (warm start?, iteration limit), built on first use
+    into ``solvers``: the options of a solver are fixed when it is built. Every solver of
+    the NLP after the first reuses the first's derivative functions (building the exact
+    Hessian is most of the ~1 s an nlpsol takes)."""
+    if key not in solvers:
+        if options.single_thread:
+            single_thread_blas()
+        if solvers:
+            opts = {**opts, "cache": next(iter(solvers.values())).cache()}
+        solvers[key] = make_nlpsol(name, plugin, nlp, opts, options)
+    return solvers[key]
 
 
 @dataclass(frozen=True, slots=True)
@@ -629,21 +659,13 @@ class HermiteSimpson:
 
     # -- solving --------------------------------------------------------------------
     def _solver(self, warm: bool, max_iter: int) -> ca.Function:
+        opts: dict[str, Any] = {
+            "ipopt": self.options.ipopt_options(warm, max_iter),
+            "print_time": False,
+            "expand": self.options.expand,
+        }
         key = (warm, max_iter)
-        if key not in self._solvers:
-            if self.options.single_thread:
-                single_thread_blas()
-            opts: dict[str, Any] = {
-                "ipopt": self.options.ipopt_options(warm, max_iter),
-                "print_time": False,
-                "expand": self.options.expand,
-            }
-            if self._solvers:
-                # the other solvers have the same NLP: reuse their derivative functions
-                # (building the exact Hessian is most of the ~1 s an nlpsol takes)
-                opts["cache"] = next(iter(self._solvers.values())).cache()
-            self._solvers[key] = make_nlpsol("fsr_nlp", "ipopt", self._nlp, opts, self.options)
-        return self._solvers[key]
+        return cached_nlpsol(self._solvers, key, "fsr_nlp", "ipopt", self._nlp, opts, self.options)
 
     def solve(
         self,
@@ -659,10 +681,7 @@ class HermiteSimpson:
         Raises :class:`~gaitfsr.errors.Interrupted` when Ctrl-C stopped the solve
         (:mod:`gaitfsr.interrupts`): no solution, so no caller can take it for one.
         """
-        if max_iter is None:
-            max_iter = self.options.max_iter
-        elif not isinstance(max_iter, int) or max_iter < 1:
-            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        max_iter = self.options.iteration_limit(max_iter)
         pv = _vec(p, self.ocp.n_p, 0.0, "p")
         warm = (
             isinstance(start, CollocationSolution)

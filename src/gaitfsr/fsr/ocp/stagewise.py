@@ -46,7 +46,6 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.collocation import (
     INFEASIBLE_STATUSES,
     MAX_ITER_STATUS,
@@ -58,8 +57,7 @@ from gaitfsr.fsr.ocp.collocation import (
     OptimalControlProblem,
     SolverOptions,
     _vec,
-    make_nlpsol,
-    single_thread_blas,
+    cached_nlpsol,
 )
 from gaitfsr.interrupts import call_interruptibly
 from gaitfsr.types import FloatArray
@@ -580,23 +578,17 @@ class StagewiseHermiteSimpson:
 
     # -- solving ----------------------------------------------------------------------
     def _solver(self, warm: bool, max_iter: int) -> ca.Function:
+        opts: dict[str, Any] = {
+            "structure_detection": "manual",
+            **self._structure,
+            "fatrop": self.options.fatrop_options(warm, max_iter),
+            "print_time": False,
+            "expand": self.options.expand,
+        }
         key = (warm, max_iter)
-        if key not in self._solvers:
-            if self.options.single_thread:
-                single_thread_blas()
-            opts: dict[str, Any] = {
-                "structure_detection": "manual",
-                **self._structure,
-                "fatrop": self.options.fatrop_options(warm, max_iter),
-                "print_time": False,
-                "expand": self.options.expand,
-            }
-            if self._solvers:  # the same NLP: reuse the derivative functions
-                opts["cache"] = next(iter(self._solvers.values())).cache()
-            self._solvers[key] = make_nlpsol(
-                "fsr_nlp_fatrop", "fatrop", self._nlp, opts, self.options
-            )
-        return self._solvers[key]
+        return cached_nlpsol(
+            self._solvers, key, "fsr_nlp_fatrop", "fatrop", self._nlp, opts, self.options
+        )
 
     def start_vector(self, p: FloatArray, start: InitialGuess | CollocationSolution) -> FloatArray:
         """A primal start in the stage-wise layout, from a guess or a solution of either
@@ -628,10 +620,7 @@ class StagewiseHermiteSimpson:
         Raises :class:`~gaitfsr.errors.Interrupted` when Ctrl-C arrived during the
         solve; FATROP has no callback to stop at, so that is when the solve returns.
         """
-        if max_iter is None:
-            max_iter = self.options.max_iter
-        elif not isinstance(max_iter, int) or max_iter < 1:
-            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        max_iter = self.options.iteration_limit(max_iter)
         pv = _vec(p, self.ocp.n_p, 0.0, "p")
         x0 = self.start_vector(pv, start)
         solver = self._solver(isinstance(start, CollocationSolution), max_iter)
