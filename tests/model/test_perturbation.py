@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     PerturbationWarning,
     Sinusoid,
+    read_track_csv,
     recorded,
     rotation,
     sum_of_sinusoids,
@@ -114,3 +116,12 @@ def test_a_condition_named_by_kind_f_and_a_is_the_sinusoids_of_its_axes() -> Non
     )
     assert perturbation_of(PerturbationKind.NONE, 1.0, 0.05) == NO_PERTURBATION
     assert both.kind is PerturbationKind.COMBINED
+
+
+def test_track_csv_line_numbers_count_comments_and_crlf(tmp_path: Path) -> None:
+    """A byte-order mark, Windows line ends and a comment line: the bad cell is named on
+    the file's own line 4."""
+    path = tmp_path / "track.csv"
+    path.write_bytes("\ufefftime_s,vertical_m,pitch_rad\r\n# lab\r\n0,0,0\r\n0.1,x,0\r\n".encode())
+    with pytest.raises(InputError, match=r"line 4, column vertical_m: 'x' is not a number"):
+        read_track_csv(path)

@@ -17,6 +17,7 @@ sum of sinusoids (:func:`perturbation_from_dict`) and a recorded track's CSV
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import warnings
@@ -461,16 +462,23 @@ def perturbation_from_dict(data: object, where: str = "perturbation") -> Perturb
     return perturbation
 
 
-def read_perturbation_json(path: Path) -> Perturbation:
-    """A sum of sinusoids from a JSON file (:func:`perturbation_from_dict`)."""
+def _read_perturbation_text(path: Path, encoding: str = "utf-8") -> str:
+    """A perturbation file's text; InputError naming the file if it cannot be read."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        with path.open(newline="", encoding=encoding) as handle:
+            return handle.read()
     except OSError as exc:
         raise InputError(f"perturbation file {path}: cannot read it ({exc})") from exc
     except UnicodeDecodeError as exc:
         raise InputError(
             f"perturbation file {path}: not UTF-8 text ({exc}); save it as UTF-8"
         ) from exc
+
+
+def read_perturbation_json(path: Path) -> Perturbation:
+    """A sum of sinusoids from a JSON file (:func:`perturbation_from_dict`)."""
+    try:
+        data = json.loads(_read_perturbation_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"perturbation file {path}: not valid JSON ({exc})") from exc
     return perturbation_from_dict(data, f"perturbation file {path}")
@@ -487,16 +495,9 @@ def read_track_csv(path: Path) -> RecordedTrack:
     Every problem (unreadable, not UTF-8, a missing column, a short row, a non-number) is an
     InputError naming the file, and the line where there is one.
     """
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            lines = [(i, ln) for i, ln in enumerate(handle, start=1) if not ln.startswith("#")]
-    except OSError as exc:
-        raise InputError(f"perturbation file {path}: cannot read it ({exc})") from exc
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            f"perturbation file {path}: not UTF-8 text ({exc}); save it as UTF-8"
-        ) from exc
-    lines = [(i, ln) for i, ln in lines if ln.strip()]
+    text = _read_perturbation_text(path, "utf-8-sig")
+    numbered = enumerate(io.StringIO(text, newline=""), start=1)
+    lines = [(i, ln) for i, ln in numbered if not ln.startswith("#") and ln.strip()]
     reader = csv.reader(ln for _, ln in lines)
     try:
         table = list(reader)
