@@ -11,16 +11,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from gaitfsr.cli import flags
 from gaitfsr.cli.common import body_from_args, emit_json, parse_range
-from gaitfsr.cli.flags import (
-    add_body_options,
-    add_formulation_flag,
-    add_json_flag,
-    add_nlp_solver_flag,
-    add_positions_flag,
-    add_refinement_flags,
-    add_workers_flag,
-)
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
 from gaitfsr.model.perturbation import (
@@ -77,10 +69,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         'sinusoids {"sinusoids": [{"axis", "amplitude", "frequency_hz", "phase_rad"}], '
         '"pivot_xy_m": [x, y]}',
     )
-    add_body_options(p)
-    add_positions_flag(p, "-2.25:0:10")
+    flags.add_body_options(p)
+    flags.add_positions_flag(p, "-2.25:0:10")
     p.add_argument("--limits", default="lower,upper", help="lower, upper or lower,upper")
-    add_refinement_flags(
+    flags.add_refinement_flags(
         p,
         "collocation: do not re-solve points that look like poorer local optima "
         "than their neighbours",
@@ -88,7 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "guesses only, not also from the unperturbed solution there",
     )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
-    add_workers_flag(
+    flags.add_workers_flag(
         p,
         "collocation: processes, one limit each (default: every core, at most 2; "
         "1 solves both limits in this process; the answers are the same)",
@@ -99,7 +91,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="hard (default): compressive stance-toe reaction as a constraint; soft: the "
         "thesis's penalty (overrides the --formulation file's)",
     )
-    add_formulation_flag(
+    flags.add_formulation_flag(
         p,
         "modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
         "toe-off posture; or a result JSON to repeat its choices): docs/fsr.md",
@@ -123,9 +115,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="collocation (default) or evolutionary: the thesis's GA on forward simulation "
         "(fsr/evolutionary.py; slow, for comparison)",
     )
-    add_nlp_solver_flag(p, "collocation: ")
+    flags.add_nlp_solver_flag(p, "collocation: ")
     p.add_argument("--out", default=None, help="write the result to FILE (.json or .npz)")
-    add_json_flag(p)
+    flags.add_json_flag(p)
     p.set_defaults(func=run)
 
 

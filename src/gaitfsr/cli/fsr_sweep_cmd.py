@@ -14,15 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from gaitfsr.cli import flags
 from gaitfsr.cli.common import emit_json, parse_range
-from gaitfsr.cli.flags import (
-    add_formulation_flag,
-    add_json_flag,
-    add_nlp_solver_flag,
-    add_positions_flag,
-    add_refinement_flags,
-    add_workers_flag,
-)
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
 from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND
 from gaitfsr.fsr.points.status import PointStatus
@@ -54,34 +47,34 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "penalty) or a CSV/TOML file of conditions (docs/sweeps.md lists the columns)",
     )
     p.add_argument("--out", required=True, type=Path, help="output directory (and cache)")
-    add_positions_flag(p, None)
+    flags.add_positions_flag(p, None)
     p.add_argument(
         "--solver",
         choices=[s.value for s in SolverName],
         default=SolverName.COLLOCATION.value,
         help="boundary-point solver (default collocation; evolutionary = the thesis's GA)",
     )
-    add_formulation_flag(
+    flags.add_formulation_flag(
         p,
         "collocation: modelling choices for every condition (TOML or JSON, as for "
         "fsr compute; its toe_reaction is ignored: each condition's contact decides). "
         "Part of every cache key",
     )
-    add_nlp_solver_flag(p, "collocation: ")
+    flags.add_nlp_solver_flag(p, "collocation: ")
     p.add_argument(
         "--cold-starts",
         action="store_true",
         help="solve every point from the solver's own guesses instead of warm-starting it "
         "from its neighbour's solution (slower; points fully independent)",
     )
-    add_refinement_flags(
+    flags.add_refinement_flags(
         p,
         "do not re-solve points that look like poorer local optima than their "
         "neighbours (docs/sweeps.md)",
         "solve the first point of each perturbed condition from the guesses only, not "
         "also from the unperturbed condition's solution (docs/sweeps.md, 'Anchors')",
     )
-    add_workers_flag(p, "local processes (default: all)")
+    flags.add_workers_flag(p, "local processes (default: all)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, help="start a Dask LocalCluster of N")
     p.add_argument(
@@ -94,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("--no-figure", action="store_true", help="skip fig8_grid.png")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_json_flag(p)
+    flags.add_json_flag(p)
     p.set_defaults(func=run)
 
 

@@ -93,26 +93,16 @@ class ChainGeometry:
                 "(FootGeometry is common to both); build the body with winter()"
             )
         frac = rf.com_from_proximal_m / toe_dist
+        shanks = (body.segment(Segment.RIGHT_SHANK), body.segment(Segment.LEFT_SHANK))
+        thighs = (body.segment(Segment.RIGHT_THIGH), body.segment(Segment.LEFT_THIGH))
         return cls(
             toe_in_foot_m=toe,
             heel_in_foot_m=foot.heel_xy_m,
             foot_com_in_foot_m=(frac * toe[0], frac * toe[1]),
-            shank_length_m=(
-                body.segment(Segment.RIGHT_SHANK).length_m,
-                body.segment(Segment.LEFT_SHANK).length_m,
-            ),
-            shank_com_from_knee_m=(
-                body.segment(Segment.RIGHT_SHANK).com_from_proximal_m,
-                body.segment(Segment.LEFT_SHANK).com_from_proximal_m,
-            ),
-            thigh_length_m=(
-                body.segment(Segment.RIGHT_THIGH).length_m,
-                body.segment(Segment.LEFT_THIGH).length_m,
-            ),
-            thigh_com_from_hip_m=(
-                body.segment(Segment.RIGHT_THIGH).com_from_proximal_m,
-                body.segment(Segment.LEFT_THIGH).com_from_proximal_m,
-            ),
+            shank_length_m=(shanks[0].length_m, shanks[1].length_m),
+            shank_com_from_knee_m=(shanks[0].com_from_proximal_m, shanks[1].com_from_proximal_m),
+            thigh_length_m=(thighs[0].length_m, thighs[1].length_m),
+            thigh_com_from_hip_m=(thighs[0].com_from_proximal_m, thighs[1].com_from_proximal_m),
             hat_length_m=body.segment(Segment.HAT).length_m,
             hat_com_from_hip_m=body.segment(Segment.HAT).com_from_proximal_m,
         )
