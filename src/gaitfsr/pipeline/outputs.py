@@ -45,26 +45,6 @@ STEP_COLUMNS: tuple[str, ...] = (
 )
 
 
-#: Table 3's measures as shown to a reader: (key, label, thesis reference).
-TABLE3_ROWS: tuple[tuple[str, str, str], ...] = (
-    ("M_L_avg", "M_L,avg (mean distance to the lower ExFSR limit)", "Table 3, §4.3.1"),
-    ("M_U_avg", "M_U,avg (mean distance to the upper ExFSR limit)", "Table 3, §4.3.1"),
-    ("M_L_neg_pct", "M_L,neg (steps below the lower limit)", "Table 3"),
-    ("M_U_neg_pct", "M_U,neg (steps above the upper limit)", "Table 3"),
-    ("M_neg_pct", "M_neg (steps outside the ExFSR)", "Table 3"),
-    ("toe_off_inside_pct", "Toe-off states inside the FSR", "§3.4"),
-    ("b_min_avg_m", "b_min,avg (XCOM margin of stability)", "Eq. 4.1, Table 3"),
-    ("b_min_avg_nd", "b_min,avg in foot lengths", "Eq. 4.1"),
-    ("b_tau_avg_s", "b_tau at b_min (time to boundary)", "Eq. 2.11"),
-    ("GCT_MAD_s", "GCT MAD (gait cycle time)", "Table 3"),
-    ("GCT_nMAD_pct", "GCT nMAD%", "Table 3"),
-    ("GCT_CV_pct", "GCT CV%", "§2.7.1"),
-    ("SPP_MAD_pct", "SPP MAD (swing phase percentage)", "Table 3"),
-    ("SPP_nMAD_pct", "SPP nMAD%", "Table 3"),
-    ("SPP_CV_pct", "SPP CV%", "§2.7.1"),
-)
-
-
 def _finite_or_none(value: object) -> object:
     if isinstance(value, float) and not math.isfinite(value):
         return None
