@@ -11,20 +11,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gaitfsr.cli.common import (
-    add_body_options,
-    add_json_flag,
-    add_nlp_solver_flag,
-    emit_json,
-    parse_range,
-)
+from gaitfsr.cli import flags
+from gaitfsr.cli.common import body_from_args, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
-from gaitfsr.model.anthropometry import (
-    require_plausible_height,
-    require_plausible_mass,
-    winter,
-)
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
     TRACK_COLUMNS,
@@ -79,31 +69,20 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         'sinusoids {"sinusoids": [{"axis", "amplitude", "frequency_hz", "phase_rad"}], '
         '"pivot_xy_m": [x, y]}',
     )
-    add_body_options(p)
-    p.add_argument(
-        "--positions",
-        default="-2.25:0:10",
-        help="x_nd grid START:STOP:COUNT, both ends included, COUNT <= 1000 (default -2.25:0:10)",
-    )
+    flags.add_body_options(p)
+    flags.add_positions_flag(p, "-2.25:0:10")
     p.add_argument("--limits", default="lower,upper", help="lower, upper or lower,upper")
-    p.add_argument(
-        "--no-refine",
-        action="store_true",
-        help="collocation: do not re-solve points that look like poorer local optima "
+    flags.add_refinement_flags(
+        p,
+        "collocation: do not re-solve points that look like poorer local optima "
         "than their neighbours",
-    )
-    p.add_argument(
-        "--no-seed-anchors",
-        action="store_true",
-        help="collocation, under a perturbation: solve each limit's first point from the "
+        "collocation, under a perturbation: solve each limit's first point from the "
         "guesses only, not also from the unperturbed solution there",
     )
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="collocation: processes, one limit each (default: every core, at most 2; "
+    flags.add_workers_flag(
+        p,
+        "collocation: processes, one limit each (default: every core, at most 2; "
         "1 solves both limits in this process; the answers are the same)",
     )
     p.add_argument(
@@ -112,11 +91,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="hard (default): compressive stance-toe reaction as a constraint; soft: the "
         "thesis's penalty (overrides the --formulation file's)",
     )
-    p.add_argument(
-        "--formulation",
-        default=None,
-        metavar="FILE",
-        help="modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
+    flags.add_formulation_flag(
+        p,
+        "modelling choices (TOML or JSON; FSRFormulation's fields, e.g. your own "
         "toe-off posture; or a result JSON to repeat its choices): docs/fsr.md",
     )
     p.add_argument(
@@ -138,9 +115,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="collocation (default) or evolutionary: the thesis's GA on forward simulation "
         "(fsr/evolutionary.py; slow, for comparison)",
     )
-    add_nlp_solver_flag(p, "collocation: ")
+    flags.add_nlp_solver_flag(p, "collocation: ")
     p.add_argument("--out", default=None, help="write the result to FILE (.json or .npz)")
-    add_json_flag(p)
+    flags.add_json_flag(p)
     p.set_defaults(func=run)
 
 
@@ -193,9 +170,7 @@ def run(args: argparse.Namespace) -> int:
     from gaitfsr.fsr.points.result import FSRPoint
     from gaitfsr.fsr.region import compute_fsr
 
-    height = require_plausible_height(args.height, "--height")
-    mass = require_plausible_mass(args.mass, "--mass")
-    body = winter(height, mass, args.strength, args.strength_scale)
+    body = body_from_args(args)  # the model's one body range checks --height and --mass
     perturbation = perturbation_from_args(args)
     positions = parse_range(args.positions)
     limits = [Limit.parse(v) for v in str(args.limits).split(",") if v.strip()]

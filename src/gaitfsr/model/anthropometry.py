@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.model.indices import Segment
 from gaitfsr.units import Normalization
@@ -26,34 +26,63 @@ HEIGHT_RANGE_M = (0.5, 2.5)
 MASS_RANGE_KG = (10.0, 300.0)
 
 
-def require_plausible_height(value: float, name: str = "height_m") -> float:
+def require_plausible_height(
+    value: float | str, name: str = "height_m", *, where: str = "", blank: str = ""
+) -> float:
     """``value`` as a float if it lies in :data:`HEIGHT_RANGE_M`, else an InputError
-    naming ``name`` (a flag, a column or a file's field) and the range."""
-    return _require_body_value(name, value, HEIGHT_RANGE_M, "m", "a height in metres")
+    naming ``name`` (a flag, a column or a file's field) and the range.
+
+    ``where`` opens the message (a manifest's ``"FILE: line N: "``); ``blank``, for a
+    reader whose cell may be left empty, says what an empty one means (``"use the file's
+    metadata"``).
+    """
+    return _require_body_value(
+        name, value, HEIGHT_RANGE_M, "m", "a height in metres", where=where, blank=blank
+    )
 
 
-def require_plausible_mass(value: float, name: str = "mass_kg") -> float:
-    """``value`` as a float if it lies in :data:`MASS_RANGE_KG`, else an InputError."""
-    return _require_body_value(name, value, MASS_RANGE_KG, "kg", "a mass in kilograms")
+def require_plausible_mass(
+    value: float | str, name: str = "mass_kg", *, where: str = "", blank: str = ""
+) -> float:
+    """``value`` as a float if it lies in :data:`MASS_RANGE_KG`, else an InputError
+    (``where`` and ``blank`` as for :func:`require_plausible_height`)."""
+    return _require_body_value(
+        name, value, MASS_RANGE_KG, "kg", "a mass in kilograms", where=where, blank=blank
+    )
 
 
 def _require_body_value(
-    name: str, value: float, bounds: tuple[float, float], unit: str, what: str
+    name: str,
+    value: float | str,
+    bounds: tuple[float, float],
+    unit: str,
+    what: str,
+    *,
+    where: str,
+    blank: str,
 ) -> float:
+    low, high = bounds
     try:
         number = float(value)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be {what}, got {value!r}") from exc
-    low, high = bounds
-    if not low <= number <= high:  # also refuses NaN
+        if blank:
+            number = math.nan  # refused below, with the range
+        else:
+            raise InputError(f"{where}{name} must be {what}, got {value!r}") from exc
+    if low <= number <= high:  # also refuses NaN
+        return number
+    if blank:
         raise InputError(
-            f"{name} must lie in [{low:g}, {high:g}] {unit} (a walking child or adult), "
-            f"got {value!r}; give {what}"
+            f"{where}{name} must be a number in [{low:g}, {high:g}] {unit} "
+            f"(or empty to {blank}), got {value!r}"
         )
-    return number
+    raise InputError(
+        f"{where}{name} must lie in [{low:g}, {high:g}] {unit} (a walking child or adult), "
+        f"got {value!r}; give {what}"
+    )
 
 
-class StrengthProfile(Enum):
+class StrengthProfile(Choice, what="strength profile"):
     """Joint-strength groups of Anderson, Madigan & Nussbaum (2007, J Biomech 40:3105)."""
 
     YOUNG_MALE = "young-male"
@@ -62,17 +91,6 @@ class StrengthProfile(Enum):
     MIDDLE_FEMALE = "middle-female"
     OLDER_MALE = "older-male"
     OLDER_FEMALE = "older-female"
-
-    @classmethod
-    def parse(cls, name: str | StrengthProfile) -> StrengthProfile:
-        """Accept an enum member or its hyphenated name; raise InputError otherwise."""
-        if isinstance(name, StrengthProfile):
-            return name
-        for member in cls:
-            if member.value == str(name).strip().lower():
-                return member
-        allowed = ", ".join(m.value for m in cls)
-        raise InputError(f"unknown strength profile {name!r}; choose one of: {allowed}")
 
 
 @dataclass(frozen=True, slots=True)
