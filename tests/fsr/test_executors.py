@@ -15,7 +15,7 @@ import pytest
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.points.status import PointStatus
-from gaitfsr.fsr.sweep.cache import PointCache, Task
+from gaitfsr.fsr.sweep.cache import MemoryPointCache, PointCache, Task
 from gaitfsr.fsr.sweep.executors import (
     DaskTaskExecutor,
     ProcessPoolTaskExecutor,
@@ -248,6 +248,33 @@ def test_chain_gives_the_same_answers_on_a_process_pool(tmp_path: Path) -> None:
         )
     got = [pooled.records[t.key].result["value"] for t in tasks]
     assert got == pytest.approx(_expected_chain(4), rel=1e-12)
+
+
+def test_a_chain_in_memory_gives_the_same_answers_serially_and_on_a_pool() -> None:
+    """A region's records stay in memory (MemoryPointCache): the pool's workers send
+    their records and warm starts back instead of storing them in a directory."""
+    tasks = _chain(4)
+    memory = MemoryPointCache()
+    seen: list[str] = []
+    with ProcessPoolTaskExecutor(workers=2) as pool:
+        pooled = run_tasks(
+            tasks,
+            probe_chain_task,
+            memory,
+            pool,
+            progress=False,
+            on_record=lambda r: seen.append(r.key),
+        )
+    got = [pooled.records[t.key].result["value"] for t in tasks]
+    assert got == pytest.approx(_expected_chain(4), rel=1e-12)
+    assert sorted(seen) == sorted(t.key for t in tasks)  # each record reported once
+    assert all(memory.get_warm(t.key) is not None for t in tasks)
+    serial = run_tasks(
+        tasks, probe_chain_task, MemoryPointCache(), SerialExecutor(), progress=False
+    )
+    assert [serial.records[t.key].result["value"] for t in tasks] == got
+    again = run_tasks(tasks, probe_chain_task, memory, SerialExecutor(), progress=False)
+    assert again.computed == 0 and again.reused == len(tasks)
 
 
 @pytest.mark.slow

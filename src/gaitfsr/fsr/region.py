@@ -1,45 +1,62 @@
 """The feasible stability region over a grid of positions (thesis §3.3.1, Fig. 7).
 
-``compute_fsr(body, perturbation, positions, ...)`` solves each limit's chain of boundary
-points (:class:`~gaitfsr.fsr.points.policy.LimitChain`: one problem per position,
-each warm-started from its solved neighbour, suspect points refined) and fits Eq. 3.5 to
-each limit (:mod:`gaitfsr.fsr.published.fit`). The points and the result
-(:mod:`gaitfsr.fsr.points.result`) carry one status each; with ``workers=2`` the two
-limits' chains run in two worker processes (:class:`~gaitfsr.fsr.sweep.executors.WorkerPool`).
+``compute_fsr(body, perturbation, positions, ...)`` is a one-condition run of the sweep's
+engine (:func:`gaitfsr.fsr.sweep.engine.solve_points`): one task per limit and position,
+each warm-started from its solved neighbour's solution, a perturbed chain's first point
+also from the unperturbed solution, suspect points refined, all by the one point policy
+(:mod:`gaitfsr.fsr.points.policy`). Its records are kept in memory
+(:class:`~gaitfsr.fsr.sweep.cache.MemoryPointCache`): rerunning is its resume. Eq. 3.5
+is then fitted to each limit (:mod:`gaitfsr.fsr.published.fit`). The points and the
+result (:mod:`gaitfsr.fsr.points.result`) carry one status each; with ``workers`` > 1 the
+tasks run in a local process pool (:class:`~gaitfsr.fsr.sweep.executors.WorkerPool`).
 """
 
 from __future__ import annotations
 
-import contextlib
+import functools
 import math
-import queue as queue_module
-import warnings
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
-from gaitfsr.errors import InputError
-from gaitfsr.fsr.ocp.collocation import SolverOptions
-from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit
+from gaitfsr.errors import InputError, Interrupted
+from gaitfsr.fsr.ocp.collocation import (
+    CollocationSolution,
+    SolverOptions,
+    solution_from_warm_arrays,
+)
+from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.points.body_model import body_model
 from gaitfsr.fsr.points.grid import sweep_order
 from gaitfsr.fsr.points.policy import (
     DEFAULT_N_INTERVALS,
     DEFAULT_POSITIONS_ND,
-    LimitChain,
     ProgressCallback,
 )
 from gaitfsr.fsr.points.result import FSRPoint, FSRResult
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.fsr.published.fit import LimitFit, fit_region_limit
-from gaitfsr.fsr.sweep.executors import Call, WorkerPool, process_context
+from gaitfsr.fsr.sweep.cache import MemoryPointCache, PointRecord
+from gaitfsr.fsr.sweep.conditions import Condition, ContactMode, body_spec_of
+from gaitfsr.fsr.sweep.engine import (
+    PointRow,
+    SweepSettings,
+    build_tasks,
+    collocation_options,
+    solve_point,
+    solve_point_with_model,
+    solve_points,
+)
+from gaitfsr.fsr.sweep.executors import ProcessPoolTaskExecutor, SerialExecutor, TaskExecutor
 from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.indices import N_JOINTS
 from gaitfsr.model.perturbation import Perturbation, PerturbationKind
 from gaitfsr.types import FloatArray
+
+#: The name of a region's one condition (it is not part of any task's key).
+REGION_CONDITION = "region"
 
 
 def compute_fsr(
@@ -60,21 +77,25 @@ def compute_fsr(
 
     ``positions`` are x_nd values (foot lengths from the stance toe, glossary);
     ``model`` overrides the body model (any pair satisfying :mod:`gaitfsr.fsr.ocp.protocols`);
-    ``progress`` is called after each point. Positions outside what a toe-off posture
-    can reach, and perturbations whose downward acceleration exceeds g (with the hard
-    reaction constraint), come back as ``infeasible`` points with the reason.
+    ``progress`` is called after each point of a limit's chain. Positions outside what a
+    toe-off posture can reach, and perturbations whose downward acceleration exceeds g
+    (with the hard reaction constraint), come back as ``infeasible`` points with the reason.
     ``refine``: re-solve each point that looks like a poorer local optimum than its
-    neighbours (:func:`gaitfsr.fsr.points.audit.suspect_points`) from each solved neighbour, and
-    keep the most extreme swing found (up to :data:`REFINE_ROUNDS` rounds; a smooth region
-    costs nothing extra; in grids of three or four positions, interior points are judged by
-    the chord of their neighbours).
+    neighbours (:func:`gaitfsr.fsr.points.audit.suspect_points`) from each solved
+    neighbour, and keep the most extreme swing found (up to
+    :data:`~gaitfsr.fsr.points.policy.REFINE_ROUNDS` rounds; in grids of three or four
+    positions, interior points are judged by the chord of their neighbours).
     ``seed_anchors``: under a perturbation, the first position of each limit is solved
     both from the guesses and from the unperturbed problem's solution there (strict
-    contact, same body), keeping the more extreme swing, as a sweep does
-    (:func:`solve_boundary_point_seeded`; not with a custom ``model``).
-    ``workers``: with 2, the two limits are solved in two processes at once (their chains
-    are independent; the answers are the same as in one process). A custom ``model``
-    always runs in this process.
+    contact, same body), keeping the more extreme swing
+    (:func:`~gaitfsr.fsr.points.policy.solve_boundary_point_seeded`; not with a custom
+    ``model``).
+    ``workers``: with more than one, the tasks run in that many processes (the answers
+    are those of one process). A custom ``model`` always runs in this process.
+
+    The points are those a sweep of the same condition computes (the same task specs,
+    :func:`~gaitfsr.fsr.sweep.engine.point_spec`, so the same keys); the task's spec
+    rounds its numbers to 12 significant digits (:func:`~gaitfsr.fsr.sweep.cache.canonical`).
     """
     form = formulation or FSRFormulation()
     xs = [float(v) for v in np.atleast_1d(np.asarray(positions, dtype=float))]
@@ -85,22 +106,50 @@ def compute_fsr(
     lims = [Limit.parse(v) for v in limits]
     if not lims:
         raise InputError("limits must name at least one of 'lower', 'upper'")
+    if len(set(lims)) != len(lims):
+        raise InputError("limits must not repeat a limit")
     options = solver or SolverOptions()
-    # a perturbed problem's first points also start from the unperturbed solution
-    seeding = seed_anchors and model is None and perturbation.kind is not PerturbationKind.NONE
     if not (isinstance(workers, int) and workers >= 1):
         raise InputError(f"workers must be an integer >= 1, got {workers!r}")
-    job = LimitChain(body, perturbation, form, tuple(xs), n_intervals, options, seeding, refine)
-    built = model if model is not None else body_model(body, perturbation, form)
-    if workers > 1 and len(lims) > 1 and model is None:
-        points = _limits_in_processes(job, lims, progress)
-    else:
-        points = [p for limit in lims for p in job.solve(limit, built, progress)]
+    # a perturbed problem's first points also start from the unperturbed solution
+    seeding = seed_anchors and model is None and perturbation.kind is not PerturbationKind.NONE
+    condition, settings = region_run(
+        body, perturbation, xs, lims, form, n_intervals, options, refine, seeding
+    )
+    cache = MemoryPointCache()
+    _, refs = build_tasks([condition], settings)
+    chain_keys = {ref.key for ref in refs}
+
+    def report(record: PointRecord) -> None:
+        if progress is not None and record.key in chain_keys:
+            progress(_point(record, None, cache))
+
+    point_function = (
+        solve_point if model is None else functools.partial(solve_point_with_model, model)
+    )
+    executor: TaskExecutor = (
+        ProcessPoolTaskExecutor(workers) if workers > 1 and model is None else SerialExecutor()
+    )
+    try:
+        rows, _summary = solve_points(
+            [condition], settings, cache, executor, False, False, point_function, report
+        )
+    except Interrupted as exc:
+        raise Interrupted(0) from exc  # the records were in memory: nothing is kept
+    finally:
+        executor.close()
+    by_place = {(row.limit, row.x_nd): row for row in rows}
+    points = [
+        _point(cache.get(row.key), row, cache)
+        for limit in lims
+        for row in (by_place[limit, xs[i]] for i in sweep_order(xs))
+    ]
     fits: dict[Limit, LimitFit | None] = {}
     partial = FSRResult(tuple(points), {}, {})
     for limit in lims:
         x, v = partial.solved(limit)
         fits[limit] = fit_region_limit(limit, x, v) if x.size >= 3 else None
+    actuators = model[1] if model is not None else body_model(body, perturbation, form)[1]
     inputs = {
         "body": body.to_dict(),
         "normalization": body.normalization().to_dict(),
@@ -117,76 +166,95 @@ def compute_fsr(
             "jit": options.jit,
             "nlp_solver": options.nlp_solver,
         },
-        "actuators": built[1].source,
+        "actuators": actuators.source,
         "toe_reaction": form.toe_reaction.value,
         "n_joints": N_JOINTS,
     }
     return FSRResult(tuple(points), fits, inputs)
 
 
-def _solve_limit_in_worker(job: LimitChain, limit: Limit, queue: Any) -> list[FSRPoint]:
-    """A worker process's share of :func:`compute_fsr`: one limit, each finished point
-    reported on ``queue`` (without its trajectory) for the caller's progress bar."""
-
-    def report(point: FSRPoint) -> None:
-        queue.put(replace(point, trajectory=None))
-
-    return job.solve(limit, progress=report)
-
-
-def _limits_in_processes(
-    job: LimitChain, lims: list[Limit], progress: ProgressCallback | None
-) -> list[FSRPoint]:
-    """Each limit's chain in its own worker process; points in the order of ``lims``.
-
-    A :class:`~gaitfsr.fsr.sweep.executors.WorkerPool` of separate single-worker pools,
-    so that a worker that dies (a native crash, the out-of-memory killer) costs only its
-    own unfinished points: those it had reported stand (without their trajectories), the
-    rest come back ``failed`` with the reason, and the other limit's points are kept. The
-    workers ignore Ctrl-C; on an interrupt here they are terminated and nothing is
-    returned."""
-    reported: dict[Limit, list[FSRPoint]] = {limit: [] for limit in lims}
-    with contextlib.ExitStack() as stack:
-        done_points = stack.enter_context(process_context().Manager()).Queue()
-
-        def drain() -> None:
-            while True:
-                try:
-                    point = done_points.get_nowait()
-                except queue_module.Empty:
-                    return
-                reported[point.limit].append(point)
-                if progress is not None:
-                    progress(point)
-
-        def dead(call: Call, exc: BaseException) -> list[FSRPoint]:
-            drain()  # what the worker reported before it died
-            limit = call[2]
-            return _points_of_a_dead_worker(job, limit, reported[limit], exc)
-
-        pool = stack.enter_context(WorkerPool(len(lims), separate=True))
-        calls = [(_solve_limit_in_worker, job, limit, done_points) for limit in lims]
-        by_limit: dict[Limit, list[FSRPoint]] = {}
-        with contextlib.closing(pool.run(calls, on_crash=dead, poll=drain)) as stream:
-            for call, points in stream:
-                by_limit[call[2]] = points
-        drain()  # what a finished worker put before returning
-        return [p for limit in lims for p in by_limit[limit]]
-
-
-def _points_of_a_dead_worker(
-    job: LimitChain, limit: Limit, finished: list[FSRPoint], exc: BaseException
-) -> list[FSRPoint]:
-    """A limit whose worker process died: its reported points, the others ``failed``."""
-    done = {p.x_nd for p in finished}
-    reason = (
-        f"the worker process solving the {limit.value} limit died ({exc}); the points it "
-        "had finished are kept. Rerun with workers=1 (--workers 1) to see the error"
+def region_run(
+    body: BodyParameters,
+    perturbation: Perturbation,
+    positions: Sequence[float],
+    limits: Sequence[Limit],
+    form: FSRFormulation,
+    n_intervals: int,
+    options: SolverOptions,
+    refine: bool,
+    seed_anchors: bool,
+) -> tuple[Condition, SweepSettings]:
+    """The one condition and the settings :func:`compute_fsr` runs the engine with: the
+    body as a sweep names it (:func:`~gaitfsr.fsr.sweep.conditions.body_spec_of`), the
+    contact mode from the formulation's reaction constraint."""
+    soft = form.toe_reaction is ReactionConstraint.SOFT
+    condition = Condition.given_motion(
+        REGION_CONDITION,
+        perturbation,
+        body_spec_of(body),
+        ContactMode.SOFT if soft else ContactMode.STRICT,
     )
-    warnings.warn(reason, RuntimeWarning, stacklevel=3)
-    lost = [
-        FSRPoint(float(x), limit, PointStatus.FAILED, reason)
-        for x in (job.xs[i] for i in sweep_order(job.xs))
-        if x not in done
-    ]
-    return finished + lost
+    settings = SweepSettings(
+        positions_nd=tuple(float(x) for x in positions),
+        limits=tuple(limits),
+        solver_options=collocation_options(n_intervals, options.to_spec(), form),
+        refine=refine,
+        seed_anchors=seed_anchors,
+    )
+    return condition, settings
+
+
+def _point(record: PointRecord | None, row: PointRow | None, cache: MemoryPointCache) -> FSRPoint:
+    """A region's point from its task's record; ``row`` (the point as the engine reports
+    it: refinement, anchor note, times summed) where the chain and its refinement are
+    done, else the record alone (a progress report)."""
+    if record is None:  # the engine reports a task it could not run as failed
+        assert row is not None
+        return FSRPoint(row.x_nd, row.limit, PointStatus.FAILED, row.message)
+    spec, result = record.spec, record.result
+    limit = Limit.parse(str(spec["limit"]))
+    solved = record.status is PointStatus.SOLVED and "v_nd" in result
+    if row is None:
+        x_nd, status, message = float(spec["x_nd"]), record.status, record.message
+        v_nd = float(result["v_nd"]) if solved else None
+        spent = (
+            float(result.get("solve_time_s", record.elapsed_s)),
+            int(result.get("iterations", 0)),
+            float(result.get("cpu_time_s", 0.0)),
+        )
+    else:
+        x_nd, status, message = row.x_nd, row.status, row.message
+        v_nd = row.v_nd if status is PointStatus.SOLVED else None
+        spent = (row.solve_time_s, row.iterations, row.cpu_time_s)
+    trajectory = _trajectory(record, cache) if v_nd is not None else None
+    duration = result.get("duration_s") if v_nd is not None else None
+    defect = result.get("max_defect") if v_nd is not None else None
+    return FSRPoint(
+        x_nd=x_nd,
+        limit=limit,
+        status=status,
+        message=message,
+        v_nd=v_nd,
+        solve_time_s=spent[0],
+        iterations=spent[1],
+        duration_s=None if duration is None else float(duration),
+        max_defect=None if defect is None else float(defect),
+        trajectory=trajectory,
+        cpu_time_s=spent[2],
+    )
+
+
+def _trajectory(record: PointRecord, cache: MemoryPointCache) -> CollocationSolution | None:
+    """The collocated solution of a solved record (its warm-start arrays)."""
+    arrays = cache.get_warm(record.key)
+    if arrays is None:
+        return None
+    result = record.result
+    return replace(
+        solution_from_warm_arrays(arrays),
+        status=str(result.get("solver_status", record.message.split(";")[0])),
+        objective=float(result.get("objective", math.nan)),
+        iterations=int(result.get("iterations", 0)),
+        solve_time_s=float(result.get("solve_time_s", 0.0)),
+        solve_cpu_s=float(result.get("cpu_time_s", 0.0)),
+    )

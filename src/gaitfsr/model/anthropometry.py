@@ -7,8 +7,10 @@ in ``docs/model.md``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
 from enum import Enum
+from typing import Any
 
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.model.indices import Segment
@@ -194,6 +196,37 @@ class BodyParameters:
             "strength_scale": self.strength_scale,
             "source": self.source,
         }
+
+    def to_spec(self) -> dict[str, Any]:
+        """Every number of this body, as JSON (:meth:`from_spec` rebuilds it exactly): the
+        form a sweep task names a body in when it is not Winter's table scaled
+        (``fsr/sweep/conditions.py``)."""
+        return {
+            "height_m": self.height_m,
+            "mass_kg": self.mass_kg,
+            "segments": [asdict(s) for s in self.segments],
+            "foot": asdict(self.foot),
+            "strength": self.strength.value,
+            "strength_scale": self.strength_scale,
+            "source": self.source,
+        }
+
+    @classmethod
+    def from_spec(cls, spec: Mapping[str, Any]) -> BodyParameters:
+        """Inverse of :meth:`to_spec`."""
+        try:
+            segments = tuple(SegmentParameters(**dict(s)) for s in spec["segments"])
+            return cls(
+                height_m=float(spec["height_m"]),
+                mass_kg=float(spec["mass_kg"]),
+                segments=segments,
+                foot=FootGeometry(**dict(spec["foot"])),
+                strength=StrengthProfile.parse(str(spec["strength"])),
+                strength_scale=float(spec["strength_scale"]),
+                source=str(spec["source"]),
+            )
+        except (KeyError, TypeError) as exc:
+            raise InputError(f"a body's spec lacks or mangles a field ({exc})") from None
 
 
 def foot_geometry(height_m: float) -> FootGeometry:

@@ -1,7 +1,7 @@
-"""How one boundary point is solved, and a chain of them along one limit (thesis §3.3.1).
+"""How one boundary point is solved, as a point of a chain along one limit (thesis §3.3.1).
 
-One policy for :func:`~gaitfsr.fsr.region.compute_fsr` and for sweeps
-(:mod:`gaitfsr.fsr.sweep.engine`):
+One policy for every boundary point of regions and sweeps (both run by
+:func:`gaitfsr.fsr.sweep.engine.solve_points`):
 
 * pre-checks (:class:`PointChecks`): a perturbation whose downward acceleration exceeds
   g under the hard reaction constraint (:func:`gravity_reason`), a position no toe-off
@@ -11,8 +11,9 @@ One policy for :func:`~gaitfsr.fsr.region.compute_fsr` and for sweeps
   (:func:`solve_boundary_point`); a chain's first point under a perturbation from both
   the unperturbed solution and the guesses (:func:`solve_boundary_point_seeded`);
 * refinement: suspect points (:mod:`gaitfsr.fsr.points.audit`) re-solved from their
-  neighbours for up to :data:`REFINE_ROUNDS` rounds (:func:`refinement_pairs`; a region
-  solves each pair in this process, a sweep as a cached task).
+  neighbours for up to :data:`REFINE_ROUNDS` rounds (:func:`refinement_pairs`), each as
+  a point of the chain is solved: from the neighbour's solution, then the guesses (the
+  engine runs each pair as a task, :func:`gaitfsr.fsr.sweep.engine.solve_points`).
 """
 
 from __future__ import annotations
@@ -33,23 +34,18 @@ from gaitfsr.fsr.ocp.collocation import (
 )
 from gaitfsr.fsr.ocp.problem import (
     NQ,
-    FSRFormulation,
     FSRProblem,
     Limit,
     ReactionConstraint,
     base_expression,
 )
-from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.ocp.stagewise import PointNLP, StagewiseHermiteSimpson, build_nlp
 from gaitfsr.fsr.points.audit import more_extreme, suspect_points
-from gaitfsr.fsr.points.body_model import body_model
-from gaitfsr.fsr.points.grid import sweep_order
 from gaitfsr.fsr.points.result import FSRPoint
 from gaitfsr.fsr.points.status import PointStatus
 from gaitfsr.interrupts import call_interruptibly
-from gaitfsr.model.anthropometry import BodyParameters
 from gaitfsr.model.joints import JOINT_MATRIX, JOINT_OFFSET
-from gaitfsr.model.perturbation import NO_PERTURBATION, Perturbation
+from gaitfsr.model.perturbation import Perturbation
 
 #: The thesis's grid (Fig. 7): x_nd from -2.25 to 0 in steps of 0.25.
 DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(v) for v in np.linspace(-2.25, 0.0, 10))
@@ -120,7 +116,6 @@ def _solve_point(
     x_nd: float,
     neighbour: CollocationSolution | None,
     guesses: bool = True,
-    attempts: list[tuple[Any, CollocationSolution]] | None = None,
 ) -> tuple[FSRPoint, CollocationSolution | None]:
     """One point from its starts in turn: the neighbour's solution (within
     ``warm_start_max_iter``), then the heuristic guesses; the first that solves stands.
@@ -131,7 +126,6 @@ def _solve_point(
 
     With FATROP, a start it does not solve is solved by IPOPT from the same start with
     the same budget (the same NLP), before the next start; the message says so.
-    ``attempts``, when given, receives each start and what ``nlp`` made of it.
     """
     budget = nlp.options.max_iter
     cap = min(nlp.options.warm_start_max_iter, budget)
@@ -154,8 +148,6 @@ def _solve_point(
     def attempt(start: Any, max_iter: int) -> CollocationSolution:
         nonlocal total, cpu, iters
         sol = nlp.solve([x_nd], start, max_iter=max_iter)
-        if attempts is not None:
-            attempts.append((start, sol))
         total += sol.solve_time_s
         cpu += sol.solve_cpu_s
         iters += sol.iterations
@@ -284,82 +276,6 @@ ProgressCallback = Callable[[FSRPoint], None]
 REFINE_ROUNDS = 6
 
 
-def _refine_suspects(
-    nlp: PointNLP,
-    problem: FSRProblem,
-    points: list[FSRPoint],
-    solved: dict[float, CollocationSolution],
-    tried: set[tuple[float, int]] | None = None,
-) -> None:
-    """Re-solve this limit's suspect points from their solved neighbours, in place.
-
-    A point is replaced only by a solved, more extreme swing; its time and iterations
-    include the extra solves either way, and its message says where the better start came
-    from. Each (point, neighbour solution) pair is tried once; rounds stop when nothing
-    improved. ``tried`` holds the pairs (``(x_nd, id(solution))``) already solved to an
-    end: the same solver from the same start retraces the same iterations to the same
-    answer, so the chain's own warm starts are not repeated.
-    """
-    tried = set() if tried is None else tried
-    for _round in range(REFINE_ROUNDS):
-        mine = sorted(
-            (i for i, p in enumerate(points) if p.limit is problem.limit and p.v_nd is not None),
-            key=lambda i: points[i].x_nd,
-        )
-        xs = [points[i].x_nd for i in mine]
-        vs = [float(points[i].v_nd or 0.0) for i in mine]
-
-        # a neighbour's solution is read when its turn comes: it may be refined this round
-        has = {j for j, x in enumerate(xs) if x in solved}
-        pairs = refinement_pairs(xs, vs, problem.limit, has)
-        improved = False
-        for k in dict.fromkeys(k for k, _ in pairs):
-            point = points[mine[k]]
-            best: tuple[float, CollocationSolution, float] | None = None
-            extra_s, extra_cpu, extra_iter = 0.0, 0.0, 0
-            for j in (j for kk, j in pairs if kk == k):
-                start = solved[xs[j]]
-                if (point.x_nd, id(start)) in tried:
-                    continue
-                tried.add((point.x_nd, id(start)))
-                sol = nlp.solve([point.x_nd], start)
-                extra_s += sol.solve_time_s
-                extra_cpu += sol.solve_cpu_s
-                extra_iter += sol.iterations
-                if not sol.success:
-                    continue
-                v = _initial_v_nd(problem, sol)
-                current = float(point.v_nd or 0.0) if best is None else best[0]
-                if more_extreme(v, current, problem.limit):
-                    best = (v, sol, xs[j])
-            if extra_iter == 0:
-                continue
-            changes: dict[str, Any] = {
-                "solve_time_s": point.solve_time_s + extra_s,
-                "cpu_time_s": point.cpu_time_s + extra_cpu,
-                "iterations": point.iterations + extra_iter,
-            }
-            if best is None:
-                changes["message"] = (
-                    f"{point.message}; re-solved from a neighbour, not more extreme"
-                )
-            else:
-                v, sol, source = best
-                changes |= {
-                    "v_nd": v,
-                    "message": f"{sol.status}; refined: the start from x_nd = {source:g} "
-                    f"was more extreme than {point.v_nd:.4f}",
-                    "duration_s": sol.duration_s,
-                    "max_defect": nlp.constraint_report(sol).state_defect,
-                    "trajectory": sol,
-                }
-                solved[point.x_nd] = sol
-                improved = True
-            points[mine[k]] = replace(point, **changes)
-        if not improved:
-            return
-
-
 def _initial_v_nd(problem: FSRProblem, sol: CollocationSolution) -> float:
     q0, qd0 = sol.x[0, :NQ], sol.x[0, NQ : 2 * NQ]
     base0 = np.asarray(ca.evalf(base_expression(problem.perturbation, 0.0)), dtype=float).ravel()
@@ -427,7 +343,6 @@ def solve_chain_point(
     x_nd: float,
     start: CollocationSolution | None,
     seeded: bool = False,
-    tried: set[tuple[float, int]] | None = None,
 ) -> tuple[FSRPoint, str | None]:
     """One point of a limit's chain, as a region and a sweep task solve it.
 
@@ -436,8 +351,6 @@ def solve_chain_point(
     ``seeded``, ``start`` is a seed from the unperturbed problem, solved beside the
     guesses (:func:`solve_boundary_point_seeded`). Returns the point and, for a seeded
     one, which start it kept (``"seed"`` or ``"guesses"``; :data:`ANCHOR_NOTES`).
-    ``tried``, when given, receives ``(x_nd, id(start))`` when the neighbour's start ended
-    short of its budget cap: a start the refinement would only repeat.
     """
     t0 = time.perf_counter()
     why = checks.infeasible_reason(x_nd)
@@ -447,12 +360,7 @@ def solve_chain_point(
     assert nlp is not None  # only a gravity violation leaves a chain without its NLP
     if seeded and start is not None:
         return solve_boundary_point_seeded(problem, x_nd, start, nlp=nlp)
-    attempts: list[tuple[Any, CollocationSolution]] = []
-    point, _ = _solve_point(nlp, problem, x_nd, start, attempts=attempts)
-    if tried is not None and start is not None:
-        tried |= {
-            (x_nd, id(s0)) for s0, out in attempts if s0 is start and out.status != MAX_ITER_STATUS
-        }
+    point, _ = _solve_point(nlp, problem, x_nd, start)
     return point, None
 
 
@@ -462,75 +370,3 @@ ANCHOR_NOTES = {
     "guesses": "; first point: from the guesses (the unperturbed solution's start was not "
     "more extreme)",
 }
-
-
-def _unperturbed_anchor(
-    body: BodyParameters,
-    limit: Limit,
-    form: FSRFormulation,
-    x_nd: float,
-    n_intervals: int,
-    options: SolverOptions,
-) -> CollocationSolution | None:
-    """The unperturbed, strict-contact solution at ``x_nd``: the seed of a perturbed
-    problem's first point (None where it does not solve)."""
-    strict = form.with_(toe_reaction=ReactionConstraint.HARD)
-    dyn, act = body_model(body, NO_PERTURBATION, strict)
-    problem = FSRProblem(body, NO_PERTURBATION, limit, dyn, act, strict)
-    point = solve_boundary_point(problem, x_nd, n_intervals, options)
-    return point.trajectory if point.status is PointStatus.SOLVED else None
-
-
-@dataclass(frozen=True, slots=True)
-class LimitChain:
-    """Everything one limit's chain of points depends on, besides the limit itself
-    (picklable, so that a worker process can solve it)."""
-
-    body: BodyParameters
-    perturbation: Perturbation
-    form: FSRFormulation
-    xs: tuple[float, ...]
-    n_intervals: int
-    options: SolverOptions
-    seeding: bool
-    refine: bool
-
-    def solve(
-        self,
-        limit: Limit,
-        model: tuple[SwingDynamics, JointActuators] | None = None,
-        progress: ProgressCallback | None = None,
-    ) -> list[FSRPoint]:
-        """One limit's points in sweep order: the chain, its seeded anchor, refinement."""
-        body, perturbation, form, xs = self.body, self.perturbation, self.form, list(self.xs)
-        n_intervals, options, seeding = self.n_intervals, self.options, self.seeding
-        dyn, act = model if model is not None else body_model(body, perturbation, form)
-        points: list[FSRPoint] = []
-        problem = FSRProblem(body, perturbation, limit, dyn, act, form)
-        checks = point_checks(problem)
-        nlp = build_nlp(problem.build(), n_intervals, options)
-        solved: dict[float, CollocationSolution] = {}
-        tried: set[tuple[float, int]] = set()  # (x_nd, id(start)) solved to an end
-        order = sweep_order(xs)
-        seed: CollocationSolution | None = None
-        if seeding and checks.infeasible_reason(xs[order[0]]) is None:
-            seed = _unperturbed_anchor(body, limit, form, xs[order[0]], n_intervals, options)
-        for i in order:
-            x_nd = xs[i]
-            # warm start from the nearest solved position (the sweep walks outward on both
-            # sides, so the last solution may lie on the other side); the first, from the seed
-            near = min(solved, key=lambda v: abs(v - x_nd), default=None)
-            start = solved[near] if near is not None else seed
-            seeded = near is None and seed is not None
-            point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded, tried)
-            if origin is not None:
-                point = replace(point, message=point.message + ANCHOR_NOTES[origin])
-                seed = None
-            if point.status is PointStatus.SOLVED and point.trajectory is not None:
-                solved[x_nd] = point.trajectory
-            points.append(point)
-            if progress is not None:
-                progress(point)
-        if self.refine:
-            _refine_suspects(nlp, problem, points, solved, tried)
-        return points

@@ -321,3 +321,46 @@ class PointCache:
     def attempts_of(self, key: str) -> int:
         record = self.get(key)
         return 0 if record is None else record.attempts
+
+
+class MemoryPointCache:
+    """A :class:`PointCache` held in this process's memory: the records of one
+    :func:`~gaitfsr.fsr.region.compute_fsr` run, which keeps no files (rerunning is its
+    resume). ``root`` is None: workers send their records back instead of storing them."""
+
+    root: Path | None = None
+
+    def __init__(self) -> None:
+        self._records: dict[str, PointRecord] = {}
+        self._warm: dict[str, dict[str, np.ndarray]] = {}
+
+    def get(self, key: str) -> PointRecord | None:
+        return self._records.get(key)
+
+    def put(self, record: PointRecord) -> None:
+        self._records[record.key] = record
+
+    def put_warm(self, key: str, arrays: Mapping[str, Any]) -> None:
+        self._warm[key] = {k: np.asarray(v) for k, v in arrays.items()}
+
+    def get_warm(self, key: str) -> dict[str, np.ndarray] | None:
+        return self._warm.get(key)
+
+    def keys(self) -> Iterator[str]:
+        yield from sorted(self._records)
+
+    def pending(self, tasks: Iterable[Task], retry_failed: bool = False) -> list[Task]:
+        todo: dict[str, Task] = {}
+        for task in tasks:
+            record = self._records.get(task.key)
+            if record is None or (retry_failed and not record.is_final):
+                todo.setdefault(task.key, task)
+        return list(todo.values())
+
+    def attempts_of(self, key: str) -> int:
+        record = self._records.get(key)
+        return 0 if record is None else record.attempts
+
+
+#: Where a run's records go: a directory (:class:`PointCache`) or memory.
+PointStore = PointCache | MemoryPointCache

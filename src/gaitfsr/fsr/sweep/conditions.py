@@ -106,6 +106,38 @@ class BodySpec:
 
 
 @dataclass(frozen=True, slots=True)
+class GivenBody:
+    """A body given whole (any :class:`BodyParameters`, e.g. a custom anthropometry): how
+    :func:`~gaitfsr.fsr.region.compute_fsr` names a body that is not Winter's table
+    scaled (:func:`body_spec_of`). Its tasks' keys hold every number of it."""
+
+    parameters: BodyParameters
+
+    def build(self) -> BodyParameters:
+        return self.parameters
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"parameters": self.parameters.to_spec()}
+
+    @property
+    def label(self) -> str:
+        p = self.parameters
+        return f"{p.height_m:g}m-{p.mass_kg:g}kg-{p.strength.value}-given"
+
+
+def body_spec_of(body: BodyParameters) -> BodySpec | GivenBody:
+    """The :class:`BodySpec` that builds ``body`` (so that its tasks share a sweep's
+    keys), or the body given whole when no height, mass and strength build it."""
+    spec = BodySpec(body.height_m, body.mass_kg, body.strength, body.strength_scale)
+    try:
+        if spec.build() == body:
+            return spec
+    except InputError:
+        pass  # outside Winter's ranges: not one of a sweep's bodies
+    return GivenBody(body)
+
+
+@dataclass(frozen=True, slots=True)
 class Condition:
     """One sweep condition: a perturbation, a body and a contact mode.
 
@@ -122,10 +154,28 @@ class Condition:
     phase_rad: float = 0.0
     track: RecordedTrack | None = None
     track_source: str = ""
-    body: BodySpec = field(default_factory=BodySpec)
+    body: BodySpec | GivenBody = field(default_factory=BodySpec)
     contact: ContactMode = ContactMode.STRICT
+    #: A BOS motion given whole (any :class:`Perturbation`: sums of sinusoids, a pivot):
+    #: then it is the condition's perturbation, ``kind`` is its kind and the frequency and
+    #: amplitude fields are unused (:meth:`given_motion`).
+    given: Perturbation | None = None
+
+    @classmethod
+    def given_motion(
+        cls,
+        name: str,
+        perturbation: Perturbation,
+        body: BodySpec | GivenBody,
+        contact: ContactMode = ContactMode.STRICT,
+    ) -> Condition:
+        """A condition of any BOS motion: how :func:`~gaitfsr.fsr.region.compute_fsr`
+        runs its one condition through the sweep's engine."""
+        return cls(name, perturbation.kind, body=body, contact=contact, given=perturbation)
 
     def __post_init__(self) -> None:
+        if self.given is not None:
+            return  # validated where it was built (model/perturbation.py)
         for label, value in (
             ("frequency_hz", self.frequency_hz),
             ("amplitude_m", self.amplitude_m),
@@ -164,6 +214,8 @@ class Condition:
 
     def perturbation(self) -> Perturbation:
         """The BOS motion of this condition (``model/perturbation.py``)."""
+        if self.given is not None:
+            return self.given
         return perturbation_of(
             self.kind,
             self.frequency_hz,
@@ -256,6 +308,9 @@ def perturbation_from_spec(spec: Mapping[str, Any]) -> Perturbation:
 
 
 def body_from_spec(spec: Mapping[str, Any]) -> BodyParameters:
+    """The body a task's spec names: Winter's table scaled, or a body given whole."""
+    if "parameters" in spec:
+        return BodyParameters.from_spec(spec["parameters"])
     return BodySpec(
         float(spec["height_m"]),
         float(spec["mass_kg"]),

@@ -15,7 +15,7 @@ import hashlib
 import io
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
 from pathlib import Path
@@ -32,6 +32,7 @@ from gaitfsr.fsr.ocp.collocation import (
 from gaitfsr.fsr.ocp.formulation_file import formulation_from_dict
 from gaitfsr.fsr.ocp.problem import FSRFormulation, FSRProblem, Limit, ReactionConstraint
 from gaitfsr.fsr.ocp.problem import Limit as ProblemLimit
+from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.ocp.stagewise import build_nlp
 from gaitfsr.fsr.points.audit import more_extreme
 from gaitfsr.fsr.points.body_model import body_model
@@ -50,8 +51,8 @@ from gaitfsr.fsr.published.fit import ConditionFit, LimitFit, fit_condition_mode
 from gaitfsr.fsr.sweep.cache import (
     FORMULATION_VERSION,
     WARM_START_FROM,
-    PointCache,
     PointRecord,
+    PointStore,
     Task,
     canonical,
 )
@@ -175,7 +176,13 @@ class PointRef:
 def build_tasks(
     conditions: Sequence[Condition], settings: SweepSettings
 ) -> tuple[list[Task], list[PointRef]]:
-    """One task per condition x limit x position; refs say which is which."""
+    """One task per condition x limit x position; refs say which is which.
+
+    The first ``len(refs)`` tasks are the refs' (in their order). With seeded anchors,
+    a perturbed condition whose body has no unperturbed strict condition in the sweep
+    also gets that condition's first point as a task, after them (without a ref): its
+    seed.
+    """
     tasks: list[Task] = []
     refs: list[PointRef] = []
     if not settings.solver_options:
@@ -203,6 +210,7 @@ def build_tasks(
     seeding = settings.chains and settings.seed_anchors and bool(order)
     chains: dict[tuple[int, Limit], dict[int, Task]] = {}
     seeds: dict[tuple[str, Limit], str] = {}
+    seed_tasks: list[Task] = []
     for n, condition in enumerate(conditions):
         if _is_seed(condition):
             for limit in settings.limits:
@@ -211,13 +219,29 @@ def build_tasks(
     for n, condition in enumerate(conditions):
         for limit in settings.limits:
             if (n, limit) not in chains:
-                seed = seeds.get((_body_id(condition), limit)) if seeding else None
+                seed = None
+                if seeding:
+                    seed = seeds.get((_body_id(condition), limit))
+                    if seed is None:  # no unperturbed condition of this body: its first point
+                        anchor = Task(
+                            point_spec(_seed_of(condition), limit, positions[order[0]], settings)
+                        )
+                        seed_tasks.append(anchor)
+                        seed = seeds[_body_id(condition), limit] = anchor.key
                 chains[n, limit] = chain(condition, limit, seed)
             built = chains[n, limit]
             for i, x in enumerate(positions):
                 tasks.append(built[i])
                 refs.append(PointRef(condition.name, limit, x, built[i].key))
-    return tasks, refs
+    return tasks + seed_tasks, refs
+
+
+def _seed_of(condition: Condition) -> Condition:
+    """The unperturbed, strict-contact condition of ``condition``'s body: whose first
+    point seeds a perturbed chain's first point (solved as a task of its own where the
+    sweep lacks that condition, so that a condition's answers do not depend on which
+    other conditions share its sweep)."""
+    return Condition("unperturbed-seed", PerturbationKind.NONE, body=condition.body)
 
 
 def _is_seed(condition: Condition) -> bool:
@@ -248,6 +272,9 @@ class PointRow:
     message: str
     solve_time_s: float
     key: str
+    #: IPOPT iterations and CPU time of every solve behind the row (refinements included).
+    iterations: int = 0
+    cpu_time_s: float = 0.0
 
 
 def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> list[PointRow]:
@@ -269,6 +296,7 @@ def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> 
                 )
             )
             continue
+        spent = rec.result
         v = (
             float(rec.result.get("v_nd", math.nan))
             if rec.status is PointStatus.SOLVED
@@ -285,8 +313,10 @@ def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> 
                 status,
                 v,
                 rec.message + ANCHOR_NOTES.get(str(rec.result.get("start")), ""),
-                float(rec.result.get("solve_time_s", rec.elapsed_s)),
+                float(spent.get("solve_time_s", rec.elapsed_s)),
                 ref.key,
+                int(spent.get("iterations", 0)),
+                float(spent.get("cpu_time_s", 0.0)),
             )
         )
     return rows
@@ -468,17 +498,31 @@ def problem_key(spec: Mapping[str, Any]) -> str:
 
 #: Per worker process: built problems and NLPs by everything but x_nd (a sweep sends many
 #: points of one condition to each worker; building the NLP is the costly part).
-_COLLOCATION_CACHE: dict[str, tuple[Any, Any, Any]] = {}
+_COLLOCATION_CACHE: dict[str, tuple[Any, Any, Any, Any]] = {}
 _COLLOCATION_CACHE_SIZE = 8  # ~150 MB each; chains run depth-first, so few are live
 
 
-def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None = None) -> Outcome:
-    """One boundary point by direct collocation (``fsr/region.py``).
+def solve_point_with_model(
+    model: tuple[SwingDynamics, JointActuators],
+    spec: Mapping[str, Any],
+    warm: Mapping[str, Any] | None = None,
+) -> Outcome:
+    """:func:`solve_point` with another body model than the spec's body builds (any pair
+    satisfying :mod:`gaitfsr.fsr.ocp.protocols`): the task function of
+    :func:`~gaitfsr.fsr.region.compute_fsr` with a custom ``model``, in this process."""
+    return _solve_collocation(spec, warm, model)
+
+
+def _solve_collocation(
+    spec: Mapping[str, Any],
+    warm: Mapping[str, Any] | None = None,
+    model: tuple[SwingDynamics, JointActuators] | None = None,
+) -> Outcome:
+    """One boundary point by direct collocation (:mod:`gaitfsr.fsr.points.policy`).
 
     From ``warm`` (a neighbour's solution, primal and dual) when given, then, if that
-    does not solve, from the collocation solver's several initial guesses, as in
-    :func:`~gaitfsr.fsr.region.compute_fsr`. A solved point's arrays go back in the
-    outcome, for the points that start from it.
+    does not solve, from the collocation solver's several initial guesses. A solved
+    point's arrays go back in the outcome, for the points that start from it.
     """
 
     options = dict(spec["solver_options"])
@@ -499,20 +543,22 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     x_nd = float(spec["x_nd"])
     key = problem_key(spec)
     entry = _COLLOCATION_CACHE.pop(key, None)  # re-inserted below: least recently used first out
+    if entry is not None and entry[3] is not model:
+        entry = None  # built for another body model
     if entry is None:
         body = body_from_spec(spec["body"])
         perturbation = perturbation_from_spec(spec["perturbation"])
-        dyn, act = body_model(body, perturbation, form)
+        dyn, act = model if model is not None else body_model(body, perturbation, form)
         problem = FSRProblem(
             body, perturbation, ProblemLimit.parse(str(spec["limit"])), dyn, act, form
         )
         checks = point_checks(problem)
         nlp = None if checks.gravity else build_nlp(problem.build(), n_intervals, ipopt)
-        entry = (problem, nlp, checks)
+        entry = (problem, nlp, checks, model)
         while len(_COLLOCATION_CACHE) >= _COLLOCATION_CACHE_SIZE:
             _COLLOCATION_CACHE.pop(next(iter(_COLLOCATION_CACHE)))
     _COLLOCATION_CACHE[key] = entry
-    problem, nlp, checks = entry
+    problem, nlp, checks, _model = entry
     why = checks.infeasible_reason(x_nd)
     if why is not None:
         return Outcome(PointStatus.INFEASIBLE, {}, why)
@@ -521,6 +567,7 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
     point, origin = solve_chain_point(nlp, problem, checks, x_nd, start, seeded)
     result: dict[str, Any] = {
         "solve_time_s": point.solve_time_s,
+        "cpu_time_s": point.cpu_time_s,
         "iterations": point.iterations,
         "duration_s": point.duration_s,
         "max_defect": point.max_defect,
@@ -530,6 +577,9 @@ def _solve_collocation(spec: Mapping[str, Any], warm: Mapping[str, Any] | None =
         result["start"] = origin
     if point.v_nd is not None:
         result["v_nd"] = float(point.v_nd)
+    if point.trajectory is not None:
+        result["solver_status"] = point.trajectory.status
+        result["objective"] = point.trajectory.objective
     arrays = warm_arrays(point.trajectory) if point.trajectory is not None else None
     return Outcome(PointStatus(point.status.value), result, point.message, arrays)
 
@@ -549,7 +599,7 @@ class SweepResult:
 def run_sweep(
     conditions: Sequence[Condition],
     settings: SweepSettings,
-    cache: PointCache,
+    cache: PointStore,
     executor: TaskExecutor,
     retry_failed: bool = False,
     progress: bool = True,
@@ -561,6 +611,35 @@ def run_sweep(
     Ctrl-C raises :class:`~gaitfsr.errors.Interrupted` with the number of the sweep's
     points in the cache (finished ones only; a rerun resumes from them).
     """
+    rows, summary = solve_points(
+        conditions, settings, cache, executor, retry_failed, progress, point_function
+    )
+    fits = condition_fits(conditions, rows)
+    models = kind_models(fits, include_unperturbed=include_unperturbed)
+    return SweepResult(
+        tuple(conditions), settings, tuple(rows), tuple(fits), tuple(models), summary
+    )
+
+
+def solve_points(
+    conditions: Sequence[Condition],
+    settings: SweepSettings,
+    cache: PointStore,
+    executor: TaskExecutor,
+    retry_failed: bool = False,
+    progress: bool = True,
+    point_function: TaskFunction = solve_point,
+    on_record: Callable[[PointRecord], None] | None = None,
+) -> tuple[list[PointRow], RunSummary]:
+    """Every boundary point of ``conditions``: the tasks (:func:`build_tasks`) not yet in
+    ``cache`` run on ``executor``, then the refinements (:func:`_refine_rows`). The
+    engine of sweeps (:func:`run_sweep`) and of a region (a one-condition run,
+    :func:`~gaitfsr.fsr.region.compute_fsr`).
+
+    ``on_record`` is called with each record of the first pass as it comes in (for a
+    caller's progress). Ctrl-C raises :class:`~gaitfsr.errors.Interrupted` with the
+    number of the points in the cache (finished ones only; a rerun resumes from them).
+    """
     names = [c.name for c in conditions]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
@@ -568,7 +647,13 @@ def run_sweep(
     tasks, refs = build_tasks(conditions, settings)
     try:
         summary = run_tasks(
-            tasks, point_function, cache, executor, retry_failed=retry_failed, progress=progress
+            tasks,
+            point_function,
+            cache,
+            executor,
+            retry_failed=retry_failed,
+            progress=progress,
+            on_record=on_record,
         )
         rows = point_rows(refs, summary.records)
         if settings.chains and settings.refine:
@@ -579,11 +664,7 @@ def run_sweep(
         stored = set(cache.keys())
         kept = sum(key in stored for key in dict.fromkeys(t.key for t in tasks))
         raise Interrupted(kept) from exc
-    fits = condition_fits(conditions, rows)
-    models = kind_models(fits, include_unperturbed=include_unperturbed)
-    return SweepResult(
-        tuple(conditions), settings, tuple(rows), tuple(fits), tuple(models), summary
-    )
+    return rows, summary
 
 
 def _refine_rows(
@@ -591,7 +672,7 @@ def _refine_rows(
     settings: SweepSettings,
     rows: list[PointRow],
     summary: RunSummary,
-    cache: PointCache,
+    cache: PointStore,
     executor: TaskExecutor,
     point_function: TaskFunction,
     progress: bool,
@@ -653,10 +734,17 @@ def _refine_rows(
                     message=f"{alt.message}; refined: the start from x_nd = {source:g} was "
                     f"more extreme than {row.v_nd:.4f}",
                     solve_time_s=row.solve_time_s + spent,
+                    iterations=row.iterations + alt.iterations,
+                    cpu_time_s=row.cpu_time_s + alt.cpu_time_s,
                 )
                 improved = True
             else:
-                rows[i] = replace(row, solve_time_s=row.solve_time_s + spent)
+                rows[i] = replace(
+                    row,
+                    solve_time_s=row.solve_time_s + spent,
+                    iterations=row.iterations + alt.iterations,
+                    cpu_time_s=row.cpu_time_s + alt.cpu_time_s,
+                )
         if not improved:
             break
     failed = sum(1 for r in rows if r.status is PointStatus.FAILED)

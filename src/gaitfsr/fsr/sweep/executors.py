@@ -42,7 +42,7 @@ import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.points.status import PointStatus
-from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, Task, _utc_now
+from gaitfsr.fsr.sweep.cache import PointCache, PointRecord, PointStore, Task, _utc_now
 from gaitfsr.interrupts import ignore_sigint, sigint_ignored, terminate_workers
 
 
@@ -511,17 +511,19 @@ class RunSummary:
 def run_tasks(
     tasks: Iterable[Task],
     fn: TaskFunction,
-    cache: PointCache,
+    cache: PointStore,
     executor: TaskExecutor,
     retry_failed: bool = False,
     progress: bool = True,
     description: str = "FSR points",
+    on_record: Callable[[PointRecord], None] | None = None,
 ) -> RunSummary:
     """Run every task not yet in ``cache`` (and failed ones if ``retry_failed``) on ``executor``.
 
     Returns the records of all tasks, cached or new. Finished records are stored the moment
     they arrive, so interrupting this call (Ctrl-C, a kill, a lost node) loses nothing that
     had finished; calling it again with the same tasks runs only what is missing.
+    ``on_record`` is called with each computed record once it is stored.
     """
     start = time.perf_counter()
     unique: dict[str, Task] = {}
@@ -535,7 +537,10 @@ def run_tasks(
             cached = cache.get(key)
             if cached is not None:
                 records[key] = cached
-    root = str(cache.root.resolve()) if executor.shares_filesystem else None
+    # workers that see the cache's directory store their records themselves
+    root = (
+        str(cache.root.resolve()) if executor.shares_filesystem and cache.root is not None else None
+    )
     after_of = {key: task.after for key, task in unique.items()}
 
     def warm_for(key: str | None) -> Mapping[str, Any] | None:
@@ -579,6 +584,8 @@ def run_tasks(
                 records[record.key] = record
                 computed.append(record.key)
                 bar.advance(record.status is PointStatus.FAILED)
+                if on_record is not None:
+                    on_record(record)
         except KeyboardInterrupt as exc:
             # Ctrl-C here, between two yields of the stream: hand it to the executor, so
             # that it stops its workers as when Ctrl-C comes while it waits (a finished
