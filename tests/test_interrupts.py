@@ -22,7 +22,7 @@ import pytest
 from gaitfsr.errors import EXIT_INTERRUPTED, Interrupted
 from gaitfsr.fsr.ocp.collocation import HermiteSimpson
 from gaitfsr.fsr.sweep.cache import PointCache
-from gaitfsr.interrupts import call_interruptibly
+from gaitfsr.interrupts import call_interruptibly, sigint_deferred
 
 pytestmark = pytest.mark.usefixtures("python_sigint")
 
@@ -210,3 +210,17 @@ def test_an_interrupted_ga_point_is_not_recorded(
     with pytest.raises(KeyboardInterrupt):
         execute_task(solve_point, task.spec, task.key, 1, str(tmp_path.resolve()))
     assert PointCache(tmp_path).get(task.key) is None
+
+
+@pytest.mark.usefixtures("python_sigint")
+def test_a_deferred_interrupt_lets_the_block_finish_then_raises() -> None:
+    done: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        with sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append("after the signal")  # still runs: the line and its count go together
+    assert done == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with sigint_deferred():  # no signal: nothing raised
+        done.append("quiet")
+    assert done[-1] == "quiet"

@@ -86,6 +86,27 @@ def sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+@contextmanager
+def sigint_deferred() -> Iterator[None]:
+    """Ctrl-C held back within (main thread, Python's own handler only), then raised as
+    ``KeyboardInterrupt`` on leaving: for a few statements that must happen together or
+    not at all (a step's line written and the step counted as written)."""
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    hits: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: hits.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hits:
+        raise KeyboardInterrupt
+
+
 def terminate_workers(pool: ProcessPoolExecutor) -> None:
     """Stop a pool's worker processes now, after an interrupt in the parent, and shut it.
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits
+from gaitfsr.interrupts import sigint_deferred
 from gaitfsr.jsonio import to_json
 from gaitfsr.live.engine import DEFAULT_LIVE, LiveProcessor, LiveSettings, StepOutput
 from gaitfsr.live.lsl import (
@@ -179,8 +180,9 @@ def run_live(
             raise RuntimeError("frames before the layout")  # pragma: no cover
         for step in processor[0].push(times, frames, arrival):
             line = json_line(step.row)
-            out(line)
-            run.outputs.append(step)  # after the line: the summary counts what was emitted
+            with sigint_deferred():  # the summary counts exactly the lines that went out
+                out(line)
+                run.outputs.append(step)
             if outlet is not None:
                 outlet.push(line)
             condition = _condition_of(step.row)
