@@ -82,8 +82,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--mesh", type=int, default=None, help="collocation intervals (default 20)")
     flags.add_workers_flag(
         p,
-        "collocation: processes, one limit each (default: every core, at most 2; "
-        "1 solves both limits in this process; the answers are the same)",
+        "collocation: worker processes for the region's points (default: every core, "
+        "at most 2; 1 solves them in this process; the answers are the same)",
     )
     p.add_argument(
         "--toe-reaction",

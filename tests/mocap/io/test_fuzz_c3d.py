@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from gaitfsr.errors import InputError, InputWarning
@@ -68,6 +68,7 @@ def original(shared_data: Path) -> bytes:
     database=None,
 )
 @given(ops=mutations())
+@example(ops=[("set", 1160, 1)])  # POINT:UNITS's type byte: the units read as numbers
 def test_corrupted_c3d_is_a_trial_or_an_input_error(
     original: bytes, tmp_path: Path, ops: list[tuple[str, int, int]]
 ) -> None:

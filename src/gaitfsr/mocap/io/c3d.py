@@ -341,7 +341,16 @@ def _non_positional(point_group: Mapping[str, Any]) -> set[str]:
 
 def _unit_scale(path: str, point_group: Mapping[str, Any]) -> float:
     units = point_group.get("UNITS", ["mm"])
-    unit = str(units[0] if isinstance(units, list) and units else units or "mm").strip().lower()
+    if isinstance(units, np.ndarray):  # a corrupted parameter can be stored as numbers
+        units = units.ravel().tolist()
+    if isinstance(units, list | tuple):
+        units = units[0] if units else "mm"
+    if not isinstance(units, str):
+        raise InputError(
+            f"{path}: POINT:UNITS holds {units!r}, not a unit name; fix the file's "
+            "POINT:UNITS parameter (e.g. 'mm')"
+        )
+    unit = (units or "mm").strip().lower()
     if unit not in UNIT_TO_M:
         raise InputError(
             f"{path}: POINT:UNITS = {unit!r}; supported {sorted(UNIT_TO_M)}. Fix the "
