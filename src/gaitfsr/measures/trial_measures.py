@@ -10,12 +10,15 @@ A measure that cannot be computed (e.g. fewer than 3 valid strides, an FSR sourc
 has no row for the condition) is recorded as unavailable, with the reason, and the
 others go on. Steps left out are listed with their reasons, and every warning (e.g. a
 condition beyond the tables' fitted range) is carried to the output.
+
+The FSR comes as limits or as a :class:`LimitSource` object (or the name of a packaged
+table); nothing here reads a file: a sweep's output directory is read into a source
+where the files are chosen (``pipeline/assess.py``, :func:`resolve_source`).
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,7 +26,7 @@ import numpy as np
 
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits
-from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, fsr_limits, resolve_source
+from gaitfsr.fsr.published.tables import SOURCES, TABLE2_SOURCE, LimitSource, fsr_limits
 from gaitfsr.measures.exfsr import ExFSRMeasures, exfsr_measures
 from gaitfsr.measures.variability import Strides, strides_from_steps, variability_summary
 from gaitfsr.measures.xcom import XCOMMeasures, xcom_measures
@@ -133,10 +136,31 @@ def _finite(row: dict[str, object]) -> dict[str, object]:
     }
 
 
+def named_source(source: str | LimitSource) -> LimitSource:
+    """``source`` itself, or the packaged table it names (:data:`SOURCES`).
+
+    Any other name is an :class:`InputError`: a sweep's output directory is read by
+    :func:`gaitfsr.fsr.published.tables.resolve_source`, whose source is then given here.
+    """
+    if isinstance(source, str):
+        if source in SOURCES:
+            return SOURCES[source]
+        raise InputError(
+            f"unknown FSR source {source!r}; choose one of: {', '.join(SOURCES)}, or give "
+            "the LimitSource of a finished 'gaitfsr fsr sweep' "
+            "(gaitfsr.fsr.published.tables.resolve_source(DIR))"
+        )
+    if isinstance(source, LimitSource):
+        return source
+    raise InputError(f"FSR source must be a table name or a LimitSource, got {source!r}")
+
+
 def limits_for_condition(
     condition: PerturbationCondition, source: str | LimitSource = TABLE2_SOURCE
 ) -> FSRLimits:
-    """The FSR of a step's condition from a table source (:func:`fsr_limits`)."""
+    """The FSR of a step's condition from a source (:func:`fsr_limits`): a
+    :class:`LimitSource` or a packaged table's name (:func:`named_source`)."""
+    source = named_source(source)
     k = condition.kind
     if k is PerturbationKind.NONE:
         return fsr_limits(k, 0.0, source=source)
@@ -156,20 +180,21 @@ def limits_for_condition(
 def compute_trial_measures(
     states: StepStates,
     limits: FSRLimits | Callable[[PerturbationCondition], FSRLimits] | None = None,
-    fsr_source: str | os.PathLike[str] | LimitSource = TABLE2_SOURCE,
+    fsr_source: str | LimitSource = TABLE2_SOURCE,
 ) -> TrialMeasures:
     """Every Table 3 measure of a trial; unavailable measures carry their reason.
 
     ``limits``: one FSR for all steps, a function of the step's condition, or None to
-    take each step's condition from ``fsr_source``: a table name (Table 2's model by
-    default), a sweep's output directory, or a :class:`LimitSource`.
+    take each step's condition from ``fsr_source``: a packaged table's name (Table 2's
+    model by default) or a :class:`LimitSource` (a sweep's results:
+    ``resolve_source(DIR)``).
     """
     values: dict[str, MeasureValue] = {}
     warnings: list[str] = []
     chosen: FSRLimits | Callable[[PerturbationCondition], FSRLimits] | None
     if limits is None:
         try:
-            src = resolve_source(fsr_source)  # once: a directory source reads files
+            src = named_source(fsr_source)
         except InputError as exc:
             chosen, source_name = None, str(fsr_source)
             for name in (*_EXFSR_NAMES, "toe_off_inside_pct"):

@@ -35,7 +35,7 @@ import numpy as np
 from gaitfsr.errors import GaitfsrError, InputError, InputWarning
 from gaitfsr.fsr.ocp.problem import FSRFormulation
 from gaitfsr.fsr.published.limits import FSRLimits
-from gaitfsr.fsr.published.tables import TABLE2_SOURCE
+from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, resolve_source
 from gaitfsr.jsonio import require_writable, to_json
 from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr
 from gaitfsr.measures.trial_measures import (
@@ -276,10 +276,15 @@ def limits_resolver(
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
     cache: dict[PerturbationCondition, FSRLimits] = {}
+    read: list[LimitSource] = []
 
     def resolve(condition: PerturbationCondition) -> FSRLimits:
         if condition not in cache:
-            cache[condition] = limits_for_condition(condition, source)
+            if not read:
+                # a folder's files are read once, at the first step that needs them, so
+                # that an unreadable folder makes the FSR measures unavailable, with why
+                read.append(resolve_source(source))
+            cache[condition] = limits_for_condition(condition, read[0])
         return cache[condition]
 
     return resolve, source
