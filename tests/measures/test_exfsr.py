@@ -278,3 +278,27 @@ def test_consistent_units_change_no_normalized_result(k: float) -> None:
     b = exfsr_measures(make_states(rebuilt, height_m=1.8 * k, foot_length_m=0.27 * k), LIMITS)
     np.testing.assert_allclose(b.m_lower, a.m_lower, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(b.m_upper, a.m_upper, rtol=1e-9, atol=1e-12)
+
+
+def test_located_margins_span_the_distance_they_measure() -> None:
+    step = walking_trial(1).steps[0]
+    ex = extended_fsr(LIMITS, step.gap_nd)
+    m = step_margin(ex, step.time_s, step.x_nd, step.v_nd)
+    for t_min, value, state, near, curve in (
+        (m.t_lower_s, m.m_lower, m.lower_state, m.lower_nearest, ex.lower),
+        (m.t_upper_s, m.m_upper, m.upper_state, m.upper_nearest, ex.upper),
+    ):
+        i = int(np.flatnonzero(step.time_s == t_min)[0])
+        assert state == (step.x_nd[i], step.v_nd[i])
+        assert near is not None and isinstance(curve, PolynomialLimit)
+        assert near[1] == pytest.approx(float(curve.value(np.array([near[0]]))[0]), abs=1e-12)
+        # the segment from the state to its nearest point is the distance the margin is
+        assert math.hypot(state[0] - near[0], state[1] - near[1]) == pytest.approx(
+            abs(value), abs=1e-9
+        )
+        assert math.hypot(state[0] - near[0], state[1] - near[1]) == pytest.approx(
+            _roots_reference(curve, *state), abs=1e-9
+        )
+    envelope = fsr_limits("none", 0.0)
+    m = step_margin(extended_fsr(envelope, step.gap_nd), step.time_s, step.x_nd, step.v_nd)
+    assert m.lower_state is not None and m.lower_nearest is None

@@ -34,7 +34,9 @@ def test_toe_off_figure_shows_limits_and_shares() -> None:
     x0 = np.array([-0.5, -0.5, -0.8, -1.2])
     lo, up = LIMITS.lower.value(x0), LIMITS.upper.value(x0)
     v0 = np.array([lo[0] + 0.01, up[1] + 0.05, 0.5 * (lo[2] + up[2]), lo[3] - 0.1])
-    fig = toe_off_states_figure(LIMITS, {"non-disabled": (x0, v0), "amputee": (x0[:2], v0[:2])})
+    sets = {"non-disabled": (x0, v0), "amputee": (x0[:2], v0[:2])}
+    inside = {label: LIMITS.contains(x, v) for label, (x, v) in sets.items()}
+    fig = toe_off_states_figure(LIMITS, sets, inside=inside)
     ax = fig.axes[0]
     lower_line, upper_line = ax.get_lines()[:2]
     np.testing.assert_allclose(lower_line.get_ydata(), LIMITS.lower.value(lower_line.get_xdata()))
@@ -46,7 +48,7 @@ def test_toe_off_figure_shows_limits_and_shares() -> None:
     assert "amputee: 2 toe-offs, 50.0% inside" in legend
     assert _png(fig).startswith(b"\x89PNG")
     with pytest.raises(InputError):
-        toe_off_states_figure(LIMITS, {})
+        toe_off_states_figure(LIMITS, {}, inside={})
 
 
 def test_exfsr_step_figure_marks_the_margins() -> None:

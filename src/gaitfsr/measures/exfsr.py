@@ -16,7 +16,7 @@ vectorized pass, each sample carrying its own step's shifted upper limit.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -82,24 +82,71 @@ def signed_distance_upper(curve: Curve, x_nd: npt.ArrayLike, v_nd: npt.ArrayLike
     return np.asarray(np.sign(curve.value(x) - v) * curve.distance(x, v), dtype=float)
 
 
+#: A COM state or a limit's point in the (x_nd, v_nd) plane.
+PhasePoint = tuple[float, float]
+
+
 @dataclass(frozen=True, slots=True)
 class StepMargin:
-    """M_L(n), M_U(n) of one step and the times at which the minima occur."""
+    """M_L(n), M_U(n) of one step and the times at which the minima occur.
+
+    Located (:func:`locate_margins`), it also holds the COM states at those times and,
+    for a single-polynomial limit, the limit's points nearest to them: the two ends of
+    the distance M_L(n) or M_U(n) measures (§4.3.1, Fig. 11). None: not located, or the
+    limit is an envelope.
+    """
 
     m_lower: float
     m_upper: float
     t_lower_s: float
     t_upper_s: float
+    lower_state: PhasePoint | None = None
+    upper_state: PhasePoint | None = None
+    lower_nearest: PhasePoint | None = None
+    upper_nearest: PhasePoint | None = None
+
+
+def nearest_limit_point(curve: Curve, x_nd: float, v_nd: float) -> PhasePoint | None:
+    """The point of a single-polynomial limit nearest to (x_nd, v_nd), whose distance is
+    the state's margin to it; None for an envelope (its nearest point may lie on any of
+    its curves)."""
+    if not isinstance(curve, PolynomialLimit):
+        return None
+    _, foot = quadratic_distance(curve.a1, curve.a2, curve.a3, np.array([x_nd]), np.array([v_nd]))
+    x_foot = float(foot[0])
+    return x_foot, float(curve.value(np.array([x_foot]))[0])
+
+
+def locate_margins(
+    ex: ExFSR, time_s: FloatArray, x_nd: FloatArray, v_nd: FloatArray, margin: StepMargin
+) -> StepMargin:
+    """``margin`` with the step's COM states at its two times (the samples nearest
+    ``t_lower_s`` and ``t_upper_s``) and their nearest points on L(x) and U_ex(x)."""
+    located: list[tuple[PhasePoint, PhasePoint | None]] = []
+    for t_min, curve in ((margin.t_lower_s, ex.lower), (margin.t_upper_s, ex.upper)):
+        i = int(np.argmin(np.abs(time_s - t_min)))
+        state = (float(x_nd[i]), float(v_nd[i]))
+        located.append((state, nearest_limit_point(curve, *state)))
+    (lower, lower_near), (upper, upper_near) = located
+    return replace(
+        margin,
+        lower_state=lower,
+        upper_state=upper,
+        lower_nearest=lower_near,
+        upper_nearest=upper_near,
+    )
 
 
 def step_margin(ex: ExFSR, time_s: FloatArray, x_nd: FloatArray, v_nd: FloatArray) -> StepMargin:
-    """M_L(n), M_U(n) = min over the step of the signed distances (§4.3.1)."""
+    """M_L(n), M_U(n) = min over the step of the signed distances (§4.3.1), located
+    (:func:`locate_margins`)."""
     if x_nd.size == 0:
         raise InputError("a step needs at least one sample to compute M_L and M_U")
     s_lo = signed_distance_lower(ex.lower, x_nd, v_nd)
     s_up = signed_distance_upper(ex.upper, x_nd, v_nd)
     i, j = int(np.argmin(s_lo)), int(np.argmin(s_up))
-    return StepMargin(float(s_lo[i]), float(s_up[j]), float(time_s[i]), float(time_s[j]))
+    margin = StepMargin(float(s_lo[i]), float(s_up[j]), float(time_s[i]), float(time_s[j]))
+    return locate_margins(ex, time_s, x_nd, v_nd, margin)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -37,7 +37,7 @@ from gaitfsr.fsr.ocp.problem import FSRFormulation
 from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, resolve_source
 from gaitfsr.jsonio import require_writable, to_json
-from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr
+from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr, locate_margins
 from gaitfsr.measures.trial_measures import (
     TrialMeasures,
     compute_trial_measures,
@@ -530,8 +530,9 @@ def step_results(
 ) -> tuple[StepResult, ...]:
     """Each step with what the measures found, typed, for the report: the ExFSR it was
     measured in (the standing foot's FSR at its condition, the upper limit shifted by
-    its gap: §4.3.1, Fig. 11), its M_L(n)/M_U(n) with their times, its toe-off's FSR
-    inclusion and its b_min, all as ``measures`` computed them."""
+    its gap: §4.3.1, Fig. 11), its M_L(n)/M_U(n) with their times (located on the step:
+    the states there and their nearest limit points), its toe-off's FSR inclusion and its
+    b_min, all as ``measures`` computed them."""
     excluded = {e.index for e in measures.excluded}
     ex, xc = measures.exfsr, measures.xcom
     ex_at = {i: k for k, i in enumerate(ex.step_index)} if ex is not None else {}
@@ -544,11 +545,17 @@ def step_results(
         if ex is not None and step.index in ex_at:
             k = ex_at[step.index]
             exfsr = extended_fsr(limits_of(step.condition), step.gap_nd)
-            margin = StepMargin(
-                float(ex.m_lower[k]),
-                float(ex.m_upper[k]),
-                float(ex.t_lower_s[k]),
-                float(ex.t_upper_s[k]),
+            margin = locate_margins(
+                exfsr,
+                step.time_s,
+                step.x_nd,
+                step.v_nd,
+                StepMargin(
+                    float(ex.m_lower[k]),
+                    float(ex.m_upper[k]),
+                    float(ex.t_lower_s[k]),
+                    float(ex.t_upper_s[k]),
+                ),
             )
             inside = bool(ex.toe_off_inside[k])
         b_min = (

@@ -25,7 +25,6 @@ from gaitfsr.fsr.published.limits import (
     EnvelopeLimit,
     FSRLimits,
     PolynomialLimit,
-    quadratic_distance,
 )
 from gaitfsr.measures.cohort import (
     Condition,
@@ -79,14 +78,17 @@ def toe_off_states_figure(
     states: Mapping[str, tuple[npt.ArrayLike, npt.ArrayLike]],
     title: str = "Toe-off COM states and the FSR (thesis Fig. 9)",
     x_range_nd: tuple[float, float] = (-2.25, 0.5),
-    inside: Mapping[str, npt.ArrayLike] | None = None,
+    *,
+    inside: Mapping[str, npt.ArrayLike],
 ) -> Figure:
     """Fig. 9: the FSR's lower and upper limits and toe-off states, one marker set per
     label of ``states`` (label -> (x0_nd, v0_nd)); the legend gives each set's share
-    inside the FSR: from ``inside`` (label -> one bool per state, as the measures found
-    it) when given, else tested here against ``limits``."""
+    inside the FSR from ``inside`` (label -> one bool per state, as the measures found
+    it: ``ExFSRMeasures.toe_off_inside``, ``FSRLimits.contains``)."""
     if not states:
         raise InputError("toe-off figure: give at least one set of toe-off states")
+    if set(inside) != set(states):
+        raise InputError("toe-off figure: give the inclusion (inside) of every set of states")
     fig = Figure(figsize=(7.0, 4.8))
     ax = fig.add_subplot()
     x = np.linspace(*x_range_nd, 300)
@@ -97,7 +99,9 @@ def toe_off_states_figure(
         xa, va = np.asarray(x0, dtype=float), np.asarray(v0, dtype=float)
         if xa.shape != va.shape or xa.size == 0:
             raise InputError(f"toe-off figure: set {label!r} needs equal, non-empty x and v")
-        found = limits.contains(xa, va) if inside is None else np.asarray(inside[label], bool)
+        found = np.asarray(inside[label], dtype=bool)
+        if found.shape != xa.shape:
+            raise InputError(f"toe-off figure: set {label!r} needs one inclusion per state")
         share = 100.0 * float(np.mean(found))
         ax.scatter(
             xa,
@@ -117,20 +121,10 @@ def toe_off_states_figure(
     return fig
 
 
-def _nearest_point(
-    curve: PolynomialLimit | EnvelopeLimit, x: float, v: float
-) -> tuple[float, float] | None:
-    if not isinstance(curve, PolynomialLimit):
-        return None
-    _, foot = quadratic_distance(curve.a1, curve.a2, curve.a3, np.array([x]), np.array([v]))
-    xf = float(foot[0])
-    return xf, float(curve.value(np.array([xf]))[0])
-
-
 def exfsr_step_figure(ex: ExFSR, step: StepState, margin: StepMargin) -> Figure:
     """Fig. 11: the step's trajectory, L(x), U_ex(x), both feet, and the states where
-    M_L(n) and M_U(n) are reached (with the segment to the nearest limit point when the
-    limit is a single polynomial)."""
+    M_L(n) and M_U(n) are reached, with the segment to the nearest limit point when the
+    limit is a single polynomial, as ``margin`` locates them (:func:`locate_margins`)."""
     if step.time_s.size == 0:
         raise InputError(f"ExFSR figure: step {step.index} has no samples")
     fig = Figure(figsize=(7.0, 4.8))
@@ -142,14 +136,14 @@ def exfsr_step_figure(ex: ExFSR, step: StepState, margin: StepMargin) -> Figure:
     ax.plot(x, ex.upper.value(x), "b--", alpha=0.7, label="ExFSR upper limit U_ex(x)")
     ax.plot(step.x_nd, step.v_nd, "-", color="#2ca02c", lw=1.5, label="COM state trajectory")
     ax.plot(step.x_nd[0], step.v_nd[0], "o", color="#2ca02c", label="toe-off (start)")
-    for which, t_min, value, curve, colour in (
-        ("M_L", margin.t_lower_s, margin.m_lower, ex.lower, "k"),
-        ("M_U", margin.t_upper_s, margin.m_upper, ex.upper, "b"),
+    for which, t_min, value, state, near, colour in (
+        ("M_L", margin.t_lower_s, margin.m_lower, margin.lower_state, margin.lower_nearest, "k"),
+        ("M_U", margin.t_upper_s, margin.m_upper, margin.upper_state, margin.upper_nearest, "b"),
     ):
-        i = int(np.argmin(np.abs(step.time_s - t_min)))
-        xs, vs = float(step.x_nd[i]), float(step.v_nd[i])
+        if state is None:  # a margin not located (locate_margins) has no state to mark
+            continue
+        xs, vs = state
         ax.plot(xs, vs, "s", color=colour, label=f"{which}(n) = {value:+.3f} at t = {t_min:.2f} s")
-        near = _nearest_point(curve, xs, vs)
         if near is not None:
             ax.plot([xs, near[0]], [vs, near[1]], ":", color=colour, lw=1.2)
     v_lo, v_hi = float(np.nanmin(step.v_nd)), float(np.nanmax(step.v_nd))
