@@ -188,38 +188,22 @@ def _legend_texts(ax) -> list[str]:  # type: ignore[no-untyped-def]
     return [] if legend is None else [t.get_text() for t in legend.get_texts()]
 
 
-def test_amplitude_spectrum_peak_matches_an_analytic_sinusoid() -> None:
-    import numpy as np
-
-    from gaitfsr.report.assess_figures import amplitude_spectrum
-
-    rate, n = 100.0, 1000  # 0.1 Hz bins: 3 Hz falls on a bin
-    t = 4.2 + np.arange(n) / rate
-    y = 0.06 * np.sin(2 * np.pi * 3.0 * t + 0.4) + 0.01 * np.sin(2 * np.pi * 1.0 * t)
-    y[100:103] = np.nan  # a gap is filled, not fatal
-    f, amp = amplitude_spectrum(t, y)
-    k = int(np.argmax(amp))
-    assert f[k] == pytest.approx(3.0)
-    assert amp[k] == pytest.approx(0.06, rel=0.02)
-    assert amp[int(np.argmin(abs(f - 1.0)))] == pytest.approx(0.01, rel=0.05)
-    with pytest.raises(InputError, match="finite samples"):
-        amplitude_spectrum(t[:5], y[:5])
-
-
 def test_spectrum_figure_marks_the_detected_frequency() -> None:
     import math
 
     import numpy as np
 
+    from gaitfsr.mocap.platform import platform_spectra
     from gaitfsr.model.perturbation import PerturbationKind
     from gaitfsr.model.perturbation_condition import PerturbationCondition
     from gaitfsr.report.assess_figures import perturbation_spectrum_figure
 
     t = np.arange(1200) / 100.0
     cond = PerturbationCondition(PerturbationKind.COMBINED, 3.0, 0.06, math.radians(3))
-    fig = perturbation_spectrum_figure(
-        t, 0.06 * np.sin(2 * np.pi * 3 * t), math.radians(3) * np.sin(2 * np.pi * 3 * t), cond
+    spectra = platform_spectra(
+        t, 0.06 * np.sin(2 * np.pi * 3 * t), math.radians(3) * np.sin(2 * np.pi * 3 * t)
     )
+    fig = perturbation_spectrum_figure(spectra, cond)
     ax_v, ax_p = fig.axes
     assert ax_v.get_xlabel() == "frequency (Hz)" and ax_v.get_ylabel() == "amplitude (cm)"
     assert ax_p.get_ylabel() == "amplitude (deg)"

@@ -17,6 +17,7 @@ from gaitfsr.mocap.markersets import THESIS_PLATES
 from gaitfsr.mocap.platform import (
     MotionReference,
     PlatformMotion,
+    amplitude_spectrum,
     characterize,
     dominant_sinusoid,
     platform_motion,
@@ -161,3 +162,17 @@ def test_platform_vertical_and_pitch_recovered(rng: np.random.Generator) -> None
     assert motion is not None and motion.valid.all()
     np.testing.assert_allclose(motion.vertical_m, 0.1 + z, atol=1e-9)
     np.testing.assert_allclose(motion.pitch_rad, pitch, atol=1e-9)
+
+
+def test_amplitude_spectrum_peak_matches_an_analytic_sinusoid() -> None:
+    rate, n = 100.0, 1000  # 0.1 Hz bins: 3 Hz falls on a bin
+    t = 4.2 + np.arange(n) / rate
+    y = 0.06 * np.sin(2 * np.pi * 3.0 * t + 0.4) + 0.01 * np.sin(2 * np.pi * 1.0 * t)
+    y[100:103] = np.nan  # a gap is filled, not fatal
+    f, amp = amplitude_spectrum(t, y)
+    k = int(np.argmax(amp))
+    assert f[k] == pytest.approx(3.0)
+    assert amp[k] == pytest.approx(0.06, rel=0.02)
+    assert amp[int(np.argmin(abs(f - 1.0)))] == pytest.approx(0.01, rel=0.05)
+    with pytest.raises(InputError, match="finite samples"):
+        amplitude_spectrum(t[:5], y[:5])

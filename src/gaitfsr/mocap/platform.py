@@ -11,6 +11,8 @@ counter-clockwise positive seen from the right: the front rises), relative to th
 pose or to the lab (:class:`MotionReference`) -> spectrum
 (Welch, or a Hann-windowed FFT on short windows) with a parabolic-interpolated peak ->
 amplitude by a least-squares sinusoid fit at that frequency -> ``PerturbationCondition``.
+The report's spectrum figure draws :func:`platform_spectra` (an amplitude-corrected Hann
+FFT of the whole record, a picture of the signal).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 import numpy as np
+import numpy.typing as npt
 
 from gaitfsr.errors import InputError
 from gaitfsr.mocap.filtering import welch_spectrum
@@ -203,6 +206,55 @@ def dominant_sinusoid(time_s: FloatArray, signal: FloatArray) -> SpectralPeak:
         if denom < 0:
             f += 0.5 * (a - c) / denom * float(freqs[1] - freqs[0])
     return refine_sinusoid(t[ok], y[ok], f, resolution_hz=fs / n)
+
+
+def amplitude_spectrum(
+    time_s: npt.ArrayLike, signal: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """One-sided amplitude spectrum (Hann window, amplitude-corrected), for display: the
+    report's picture of the signal (the condition comes from :func:`dominant_sinusoid`).
+
+    A sinusoid A sin(2 pi f t) whose frequency falls on a bin shows a peak of height A
+    at f. NaN samples are filled by linear interpolation first; the mean is removed.
+    Returns ``(frequency_hz, amplitude)``, both ``(n // 2 + 1,)``.
+    """
+    t = np.asarray(time_s, dtype=float)
+    y = np.asarray(signal, dtype=float)
+    if t.ndim != 1 or t.shape != y.shape:
+        raise InputError(f"spectrum: time_s {t.shape} and signal {y.shape} must be one 1-D size")
+    ok = np.isfinite(y)
+    if ok.sum() < 8:
+        raise InputError(f"spectrum: only {int(ok.sum())} finite samples, need at least 8")
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0:
+        raise InputError("spectrum: time_s must increase")
+    filled = np.interp(t, t[ok], y[ok])
+    filled = filled - filled.mean()
+    window = np.hanning(filled.size)
+    spectrum = np.abs(np.fft.rfft(filled * window)) * 2.0 / window.sum()
+    return np.asarray(np.fft.rfftfreq(filled.size, dt), dtype=float), np.asarray(
+        spectrum, dtype=float
+    )
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PlatformSpectra:
+    """Amplitude spectra of the platform's vertical displacement (m) and pitch (rad) on
+    one frequency axis (:func:`amplitude_spectrum`), for the report to draw."""
+
+    frequency_hz: FloatArray
+    vertical_m: FloatArray
+    pitch_rad: FloatArray
+
+
+def platform_spectra(
+    time_s: npt.ArrayLike, vertical_m: npt.ArrayLike, pitch_rad: npt.ArrayLike
+) -> PlatformSpectra:
+    """:func:`amplitude_spectrum` of the vertical displacement and of the pitch; an
+    :class:`InputError` when either cannot be taken (too few finite samples)."""
+    freqs, vertical = amplitude_spectrum(time_s, vertical_m)
+    _, pitch = amplitude_spectrum(time_s, pitch_rad)
+    return PlatformSpectra(freqs, vertical, pitch)
 
 
 def _residuals(time_s: FloatArray, signal: FloatArray, freqs_hz: FloatArray) -> FloatArray:

@@ -47,7 +47,13 @@ from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import load_markerset, relabel
-from gaitfsr.mocap.platform import PlatformMotion, characterize, trial_platform_motion
+from gaitfsr.mocap.platform import (
+    PlatformMotion,
+    PlatformSpectra,
+    characterize,
+    platform_spectra,
+    trial_platform_motion,
+)
 from gaitfsr.mocap.states import StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
@@ -578,14 +584,13 @@ def write_assessment_report(
     """report.html with every figure the data allow; a figure that cannot be drawn is
     replaced by a note saying why (never silently missing). ``rows``: steps.csv's rows
     (the report's step table); ``fsr``: the FSR of the trial's condition."""
-    figures, notes = report_figures(
-        ReportInputs(
-            results,
-            fsr,
-            platform.condition,
-            platform.time_s,
-            platform.vertical_m,
-            platform.pitch_rad,
-        )
-    )
+    spectra: PlatformSpectra | None = None
+    note = ""
+    t, vertical, pitch = platform.time_s, platform.vertical_m, platform.pitch_rad
+    if t is not None and vertical is not None and pitch is not None:
+        try:
+            spectra = platform_spectra(t, vertical, pitch)
+        except InputError as exc:
+            note = f"perturbation spectrum unavailable: {exc}"
+    figures, notes = report_figures(ReportInputs(results, fsr, platform.condition, spectra, note))
     return write_report(assessment_report(summary, rows, figures, notes), path)

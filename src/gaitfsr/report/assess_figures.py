@@ -6,11 +6,10 @@
 - the XCOM margin of stability b_min per step (Eq. 4.1, Eq. 2.9-2.11).
 
 Inputs are values already computed elsewhere (:class:`ReportInputs`: each step with the
-ExFSR and margins the measures found); the only computation here is the amplitude
-spectrum drawn for the reader (:func:`amplitude_spectrum`), which is a
-picture of the signal, not a measure: the perturbation condition the measures use comes
-from ``mocap/platform.py``. Figures are :class:`matplotlib.figure.Figure` objects made
-without pyplot's global state, so they are safe in worker processes.
+ExFSR and margins the measures found, the platform's spectra from
+:func:`gaitfsr.mocap.platform.platform_spectra`); nothing is computed here but the
+curve samples and display units drawn. Figures are :class:`matplotlib.figure.Figure`
+objects made without pyplot's global state, so they are safe in worker processes.
 """
 
 from __future__ import annotations
@@ -28,6 +27,7 @@ from matplotlib.figure import Figure
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits
 from gaitfsr.measures.exfsr import ExFSR, StepMargin
+from gaitfsr.mocap.platform import PlatformSpectra
 from gaitfsr.mocap.states import StepState
 from gaitfsr.model.perturbation import PerturbationKind
 from gaitfsr.model.perturbation_condition import PerturbationCondition
@@ -38,34 +38,6 @@ from gaitfsr.types import FloatArray
 #: Colours by standing foot, used by every per-step figure of the report.
 SIDE_COLOURS = {"left": "#1f77b4", "right": "#d62728"}
 SIDE_MARKERS = {"left": "o", "right": "s"}
-
-
-def amplitude_spectrum(
-    time_s: npt.ArrayLike, signal: npt.ArrayLike
-) -> tuple[FloatArray, FloatArray]:
-    """One-sided amplitude spectrum (Hann window, amplitude-corrected), for display.
-
-    A sinusoid A sin(2 pi f t) whose frequency falls on a bin shows a peak of height A
-    at f. NaN samples are filled by linear interpolation first; the mean is removed.
-    Returns ``(frequency_hz, amplitude)``, both ``(n // 2 + 1,)``.
-    """
-    t = np.asarray(time_s, dtype=float)
-    y = np.asarray(signal, dtype=float)
-    if t.ndim != 1 or t.shape != y.shape:
-        raise InputError(f"spectrum: time_s {t.shape} and signal {y.shape} must be one 1-D size")
-    ok = np.isfinite(y)
-    if ok.sum() < 8:
-        raise InputError(f"spectrum: only {int(ok.sum())} finite samples, need at least 8")
-    dt = float(np.median(np.diff(t)))
-    if not dt > 0:
-        raise InputError("spectrum: time_s must increase")
-    filled = np.interp(t, t[ok], y[ok])
-    filled = filled - filled.mean()
-    window = np.hanning(filled.size)
-    spectrum = np.abs(np.fft.rfft(filled * window)) * 2.0 / window.sum()
-    return np.asarray(np.fft.rfftfreq(filled.size, dt), dtype=float), np.asarray(
-        spectrum, dtype=float
-    )
 
 
 def _condition_text(condition: PerturbationCondition) -> str:
@@ -80,25 +52,24 @@ def _condition_text(condition: PerturbationCondition) -> str:
 
 
 def perturbation_spectrum_figure(
-    time_s: npt.ArrayLike,
-    vertical_m: npt.ArrayLike,
-    pitch_rad: npt.ArrayLike,
+    spectra: PlatformSpectra,
     condition: PerturbationCondition,
     max_frequency_hz: float = 6.0,
 ) -> Figure:
-    """Amplitude spectra of the platform's vertical motion (cm) and pitch (deg).
+    """Amplitude spectra of the platform's vertical motion (cm) and pitch (deg), as
+    :func:`gaitfsr.mocap.platform.platform_spectra` found them.
 
     A dashed line marks the dominant frequency of the detected ``condition`` (the one
     the FSR is looked up for, Table 2).
     """
     fig = Figure(figsize=(8.0, 3.4), layout="constrained")
     axes = fig.subplots(1, 2)
+    freqs = spectra.frequency_hz
     signals = (
-        ("vertical displacement", np.asarray(vertical_m, dtype=float) * 100.0, "amplitude (cm)"),
-        ("sagittal pitch", np.degrees(np.asarray(pitch_rad, dtype=float)), "amplitude (deg)"),
+        ("vertical displacement", spectra.vertical_m * 100.0, "amplitude (cm)"),
+        ("sagittal pitch", np.degrees(spectra.pitch_rad), "amplitude (deg)"),
     )
-    for ax, (name, values, unit) in zip(axes, signals, strict=True):
-        freqs, amp = amplitude_spectrum(time_s, values)
+    for ax, (name, amp, unit) in zip(axes, signals, strict=True):
         keep = freqs <= max_frequency_hz
         ax.plot(freqs[keep], amp[keep], color="#333333", lw=1.2, label=f"{name} spectrum")
         if condition.kind is not PerturbationKind.NONE:
@@ -344,16 +315,16 @@ class ReportInputs:
     """What the report's figures are drawn from (all computed elsewhere).
 
     ``steps``: every step with its results; ``fsr``: the FSR of the whole trial's
-    ``condition``, as the measures used it; the platform arrays are None without
-    platform markers.
+    ``condition``, as the measures used it; ``platform_spectra``: the platform motion's
+    spectra (None without platform markers, or when they could not be taken:
+    ``platform_note`` says why).
     """
 
     steps: Sequence[StepResult]
     fsr: FSRLimits
     condition: PerturbationCondition
-    platform_time_s: FloatArray | None = None
-    platform_vertical_m: FloatArray | None = None
-    platform_pitch_rad: FloatArray | None = None
+    platform_spectra: PlatformSpectra | None = None
+    platform_note: str = ""
 
 
 #: The strip shows at most this many steps (the first ones); the report says so.
@@ -460,24 +431,20 @@ def report_figures(data: ReportInputs) -> tuple[list[EmbeddedFigure], list[str]]
         )
     else:
         notes.append("margin of stability per step: no valid step with b_min")
-    t, vert, pitch = data.platform_time_s, data.platform_vertical_m, data.platform_pitch_rad
-    if t is not None and vert is not None and pitch is not None:
-        try:
-            fig = perturbation_spectrum_figure(t, vert, pitch, data.condition)
-        except InputError as exc:
-            notes.append(f"perturbation spectrum unavailable: {exc}")
-        else:
-            figures.append(
-                embed_figure(
-                    fig,
-                    "Platform perturbation spectrum",
-                    alt="amplitude spectra of the platform's vertical motion and pitch",
-                    caption="The dashed line marks the dominant frequency the FSR condition "
-                    "was looked up for (Table 2).",
-                )
+    if data.platform_spectra is not None:
+        figures.append(
+            embed_figure(
+                perturbation_spectrum_figure(data.platform_spectra, data.condition),
+                "Platform perturbation spectrum",
+                alt="amplitude spectra of the platform's vertical motion and pitch",
+                caption="The dashed line marks the dominant frequency the FSR condition "
+                "was looked up for (Table 2).",
             )
+        )
     else:
-        notes.append("perturbation spectrum: the trial has no platform markers")
+        notes.append(
+            data.platform_note or "perturbation spectrum: the trial has no platform markers"
+        )
     return figures, notes
 
 
