@@ -35,9 +35,9 @@ import numpy as np
 from gaitfsr.errors import GaitfsrError, InputError, InputWarning
 from gaitfsr.fsr.ocp.problem import FSRFormulation
 from gaitfsr.fsr.published.limits import FSRLimits
-from gaitfsr.fsr.published.tables import TABLE2_SOURCE
+from gaitfsr.fsr.published.tables import TABLE2_SOURCE, LimitSource, resolve_source
 from gaitfsr.jsonio import require_writable, to_json
-from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr
+from gaitfsr.measures.exfsr import ExFSR, StepMargin, extended_fsr, locate_margins
 from gaitfsr.measures.trial_measures import (
     TrialMeasures,
     compute_trial_measures,
@@ -47,7 +47,13 @@ from gaitfsr.mocap.events import EventMethod, detect_events
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Event, Trial
 from gaitfsr.mocap.markersets import load_markerset, relabel
-from gaitfsr.mocap.platform import PlatformMotion, characterize, trial_platform_motion
+from gaitfsr.mocap.platform import (
+    PlatformMotion,
+    PlatformSpectra,
+    characterize,
+    platform_spectra,
+    trial_platform_motion,
+)
 from gaitfsr.mocap.states import StepStates
 from gaitfsr.mocap.steps import step_states
 from gaitfsr.mocap.toe_off_state import ToeOffWarning, measure_toe_off_state
@@ -276,10 +282,15 @@ def limits_resolver(
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
     cache: dict[PerturbationCondition, FSRLimits] = {}
+    read: list[LimitSource] = []
 
     def resolve(condition: PerturbationCondition) -> FSRLimits:
         if condition not in cache:
-            cache[condition] = limits_for_condition(condition, source)
+            if not read:
+                # a folder's files are read once, at the first step that needs them, so
+                # that an unreadable folder makes the FSR measures unavailable, with why
+                read.append(resolve_source(source))
+            cache[condition] = limits_for_condition(condition, read[0])
         return cache[condition]
 
     return resolve, source
@@ -525,8 +536,9 @@ def step_results(
 ) -> tuple[StepResult, ...]:
     """Each step with what the measures found, typed, for the report: the ExFSR it was
     measured in (the standing foot's FSR at its condition, the upper limit shifted by
-    its gap: §4.3.1, Fig. 11), its M_L(n)/M_U(n) with their times, its toe-off's FSR
-    inclusion and its b_min, all as ``measures`` computed them."""
+    its gap: §4.3.1, Fig. 11), its M_L(n)/M_U(n) with their times (located on the step:
+    the states there and their nearest limit points), its toe-off's FSR inclusion and its
+    b_min, all as ``measures`` computed them."""
     excluded = {e.index for e in measures.excluded}
     ex, xc = measures.exfsr, measures.xcom
     ex_at = {i: k for k, i in enumerate(ex.step_index)} if ex is not None else {}
@@ -539,11 +551,17 @@ def step_results(
         if ex is not None and step.index in ex_at:
             k = ex_at[step.index]
             exfsr = extended_fsr(limits_of(step.condition), step.gap_nd)
-            margin = StepMargin(
-                float(ex.m_lower[k]),
-                float(ex.m_upper[k]),
-                float(ex.t_lower_s[k]),
-                float(ex.t_upper_s[k]),
+            margin = locate_margins(
+                exfsr,
+                step.time_s,
+                step.x_nd,
+                step.v_nd,
+                StepMargin(
+                    float(ex.m_lower[k]),
+                    float(ex.m_upper[k]),
+                    float(ex.t_lower_s[k]),
+                    float(ex.t_upper_s[k]),
+                ),
             )
             inside = bool(ex.toe_off_inside[k])
         b_min = (
@@ -566,14 +584,13 @@ def write_assessment_report(
     """report.html with every figure the data allow; a figure that cannot be drawn is
     replaced by a note saying why (never silently missing). ``rows``: steps.csv's rows
     (the report's step table); ``fsr``: the FSR of the trial's condition."""
-    figures, notes = report_figures(
-        ReportInputs(
-            results,
-            fsr,
-            platform.condition,
-            platform.time_s,
-            platform.vertical_m,
-            platform.pitch_rad,
-        )
-    )
+    spectra: PlatformSpectra | None = None
+    note = ""
+    t, vertical, pitch = platform.time_s, platform.vertical_m, platform.pitch_rad
+    if t is not None and vertical is not None and pitch is not None:
+        try:
+            spectra = platform_spectra(t, vertical, pitch)
+        except InputError as exc:
+            note = f"perturbation spectrum unavailable: {exc}"
+    figures, notes = report_figures(ReportInputs(results, fsr, platform.condition, spectra, note))
     return write_report(assessment_report(summary, rows, figures, notes), path)
