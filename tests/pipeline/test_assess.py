@@ -122,6 +122,18 @@ def test_body_values_flags_override_file_and_missing_ones_are_asked_for() -> Non
         body_values(path, None, None, 175.0, 70.0)
 
 
+def test_body_values_names_the_values_as_the_command_gives_them() -> None:
+    """kinematics puts --height/--mass over the file by this one rule: its message names
+    the flag the user typed, and the range is the model's (model/anthropometry.py)."""
+    from gaitfsr.cli.mocap_cmd import NAMES
+
+    path = Path("t.c3d")
+    with pytest.raises(InputError, match=r"^--mass must lie in \[10, 300\] kg"):
+        body_values(path, 1.7, None, None, 7.0, NAMES)
+    with pytest.raises(InputError, match=r"^--height must lie in \[0\.5, 2\.5\] m"):
+        body_values(path, None, 60.0, 17.2, None, NAMES)
+
+
 # ---------------------------------------------------------------------------------------
 # From per-step states to steps.csv, summary.json and the report (states built by hand)
 

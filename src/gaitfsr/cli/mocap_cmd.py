@@ -11,14 +11,12 @@ from rich.console import Console
 
 from gaitfsr.cli.common import emit_json
 from gaitfsr.cli.flags import add_body_overrides, add_json_flag, add_markers_flag
-from gaitfsr.errors import InputError
 from gaitfsr.jsonio import require_writable
 from gaitfsr.mocap.com import ComMethod
 from gaitfsr.mocap.io.c3d import read_trial
 from gaitfsr.mocap.io.trial import Subject, Trial
 from gaitfsr.mocap.kinematics_table import kinematics_table
 from gaitfsr.mocap.markersets import load_markerset
-from gaitfsr.model.anthropometry import require_plausible_height, require_plausible_mass
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -51,19 +49,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def subject_for(trial: Trial, height: float | None, mass: float | None) -> Subject:
-    """The file's subject with --height/--mass applied; InputError naming what is missing."""
+    """The file's subject with --height/--mass applied, by assess's one rule
+    (:func:`~gaitfsr.pipeline.assess.body_values`)."""
+    # lazy: assess loads the report's plotting, which `gaitfsr --help` need not wait for
+    from gaitfsr.pipeline.assess import body_values
+
     s = trial.subject
-    if height is not None:
-        s = replace(s, height_m=require_plausible_height(height, "--height"))
-    if mass is not None:
-        s = replace(s, mass_kg=require_plausible_mass(mass, "--mass"))
-    missing = [opt for opt, v in (("--height", s.height_m), ("--mass", s.mass_kg)) if v is None]
-    if missing:
-        raise InputError(
-            f"{trial.path}: the file has no subject {' and '.join(m[2:] for m in missing)} "
-            f"(PROCESSING group); give {' and '.join(missing)}"
-        )
-    return s
+    h, m, _ = body_values(Path(trial.path), s.height_m, s.mass_kg, height, mass, NAMES)
+    return replace(s, height_m=h, mass_kg=m)
+
+
+#: How the body's range check names --height and --mass in this command's messages.
+NAMES = ("--height", "--mass")
 
 
 def run_kinematics(args: argparse.Namespace) -> int:

@@ -134,10 +134,15 @@ def body_values(
     file_mass_kg: float | None,
     height_m: float | None,
     mass_kg: float | None,
+    names: tuple[str, str] = ("height (m)", "mass (kg)"),
 ) -> tuple[float, float, str]:
-    """Height and mass to use (flags override the file), with where they came from.
+    """Height and mass to use (flags override the file), with where they came from: the
+    one place a command puts its --height/--mass over a trial's subject (assess,
+    kinematics).
 
-    Missing both in the flags and in the file: :class:`InputError` asking for them.
+    Missing both in the flags and in the file: :class:`InputError` asking for them. Out of
+    the model's one body range: :class:`InputError` naming the value by ``names`` (height,
+    mass), so a command's message says what its user typed.
     """
     height = height_m if height_m is not None else file_height_m
     mass = mass_kg if mass_kg is not None else file_mass_kg
@@ -152,8 +157,8 @@ def body_values(
             f"give {' and '.join(f for _, f in missing)} (height in metres, mass in kg)"
         )
     assert height is not None and mass is not None
-    h = require_plausible_height(height, "height (m)")
-    m = require_plausible_mass(mass, "mass (kg)")
+    h = require_plausible_height(height, names[0])
+    m = require_plausible_mass(mass, names[1])
     sources = []
     sources.append("height from " + ("--height" if height_m is not None else "file"))
     sources.append("mass from " + ("--mass" if mass_kg is not None else "file"))
