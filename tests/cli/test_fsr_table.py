@@ -77,6 +77,7 @@ def test_beyond_range_warns(capsys: pytest.CaptureFixture[str]) -> None:
         ("--perturbation", "vertical", "--frequency-hz", "-1", "--amplitude-m", "0.01"),
         ("--perturbation", "sideways", "--frequency-hz", "1", "--amplitude-m", "0.01"),
         ("--perturbation", "vertical", "--frequency-hz", "1"),
+        ("--perturbation", "rotation", "--frequency-hz", "1", "--amplitude-deg", "inf"),
     ],
 )  # fmt: skip
 def test_bad_input_exits_2(capsys: pytest.CaptureFixture[str], argv: tuple[str, ...]) -> None:

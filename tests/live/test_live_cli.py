@@ -30,6 +30,9 @@ def test_live_refuses_half_a_perturbation(capsys: pytest.CaptureFixture[str]) ->
     code = main(["live", "--lsl", "x", "--perturbation", "vertical", "--frequency", "1"])
     assert code == 2
     assert "--amplitude" in capsys.readouterr().err
+    argv = ["live", "--lsl", "x", "--perturbation", "rotation", "--frequency", "1"]
+    assert main([*argv, "--amplitude", "5"]) == 2  # radians: degrees typed by mistake
+    assert "--amplitude must be at most 30 deg" in capsys.readouterr().err
 
 
 @pytest.mark.realdata

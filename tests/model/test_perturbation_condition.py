@@ -7,6 +7,7 @@ import math
 import pytest
 
 import gaitfsr.model.perturbation_condition as module
+from gaitfsr.errors import InputError
 from gaitfsr.model.perturbation import (
     NO_PERTURBATION,
     Axis,
@@ -57,4 +58,36 @@ def test_the_perturbation_is_built_by_the_one_kind_f_a_builder(
 
     monkeypatch.setattr(module, "perturbation_of", counting)
     PerturbationCondition(PerturbationKind.VERTICAL, 1.0, 0.01).perturbation()
-    assert calls == [(PerturbationKind.VERTICAL, 1.0, 0.01, 0.0)]
+    assert calls == [(PerturbationKind.VERTICAL, 1.0, 0.01, 0.0, 0.0)]  # phase 0 (Table 1)
+
+
+def test_from_values_checks_each_value_once_and_names_it_as_given() -> None:
+    """The one (kind, f, A) builder of the commands' flags (fsr compute, fsr table, live):
+    the model's ranges (model/perturbation.py), messages naming what the user typed."""
+    flags = {"kind": "--perturbation", "frequency_hz": "--f", "amplitude_deg": "--a"}
+    got = PerturbationCondition.from_values("rotation", 3.0, None, 10.0, names=flags)
+    assert got == PerturbationCondition(PerturbationKind.ROTATION, 3.0, 0.0, math.radians(10.0))
+    with pytest.raises(InputError, match=r"^--a must be at most 30 deg, got 1000000000\.0"):
+        PerturbationCondition.from_values("rotation", 1.0, None, 1e9, names=flags)
+    with pytest.raises(InputError, match=r"^--f must be at most 20 Hz, got inf"):
+        PerturbationCondition.from_values("rotation", math.inf, None, 5.0, names=flags)
+    with pytest.raises(InputError, match=r"^--perturbation rotation needs --f and --a$"):
+        PerturbationCondition.from_values("rotation", names=flags)
+    with pytest.raises(InputError, match=r"^amplitude_m must be >= 0 m"):
+        PerturbationCondition.from_values("combined", 1.0, -0.01, 2.0)
+    with pytest.raises(InputError, match="unknown perturbation kind 'wobble'"):
+        PerturbationCondition.from_values("wobble", 1.0, 0.01)
+    with pytest.raises(InputError, match="recorded track has no"):
+        PerturbationCondition.from_values("recorded", 1.0, 0.01)
+    assert PerturbationCondition.from_values("none", 1.0, 0.01) == PerturbationCondition()
+
+
+def test_from_values_keeps_radians_as_given() -> None:
+    """live gives its angle in radians: no round trip through degrees changes it."""
+    rad = 0.1234567890123
+    got = PerturbationCondition.from_values("rotation", 1.0, amplitude_rad=rad)
+    assert got.amplitude_rad == rad
+    with pytest.raises(InputError, match=r"^--amplitude must be at most 30 deg"):
+        PerturbationCondition.from_values(
+            "rotation", 1.0, amplitude_rad=1.0, names={"amplitude_rad": "--amplitude"}
+        )

@@ -16,18 +16,18 @@ from gaitfsr.cli.common import body_from_args, emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK, InputError, Interrupted
 from gaitfsr.jsonio import require_writable
 from gaitfsr.model.perturbation import (
-    NO_PERTURBATION,
     TRACK_COLUMNS,
     Perturbation,
     PerturbationKind,
-    perturbation_of,
     read_perturbation_file,
-    require_amplitude_deg,
-    require_amplitude_m,
-    require_frequency_hz,
 )
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 
-PERTURBATION_CHOICES = ("none", "vertical", "rotation", "combined", "file")
+#: The kinds a (kind, f, A) names, and ``file`` for --perturbation-file.
+PERTURBATION_CHOICES = (
+    *(k.value for k in PerturbationKind if k is not PerturbationKind.RECORDED),
+    "file",
+)
 
 EXAMPLES = """examples:
   gaitfsr fsr compute --perturbation rotation --frequency-hz 1 --amplitude-deg 5 \\
@@ -57,7 +57,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--perturbation", default="none", help="|".join(PERTURBATION_CHOICES))
+    p.add_argument(
+        "--perturbation",
+        default="none",
+        type=str.lower,
+        choices=PERTURBATION_CHOICES,
+        help="|".join(PERTURBATION_CHOICES),
+    )
     p.add_argument("--frequency-hz", type=float, default=None, help="sinusoid frequency, Hz")
     p.add_argument("--amplitude-m", type=float, default=None, help="vertical amplitude, m")
     p.add_argument("--amplitude-deg", type=float, default=None, help="rotation amplitude, deg")
@@ -121,44 +127,33 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=run)
 
 
-def _need(value: float | None, flag: str, kind: str) -> float:
-    if value is None:
-        raise InputError(f"--perturbation {kind} needs {flag}")
-    if not math.isfinite(value):
-        raise InputError(f"{flag} must be finite, got {value!r}")
-    return float(value)
+#: How the flags are named in the messages of the model's checks.
+PERTURBATION_FLAGS = {
+    "kind": "--perturbation",
+    "frequency_hz": "--frequency-hz",
+    "amplitude_m": "--amplitude-m",
+    "amplitude_deg": "--amplitude-deg",
+}
 
 
 def perturbation_from_args(args: argparse.Namespace) -> Perturbation:
     """Build the BOS perturbation from the flags (amplitudes: m, deg at the CLI)."""
-    kind = str(args.perturbation).strip().lower()
-    if kind not in PERTURBATION_CHOICES:
-        raise InputError(
-            f"--perturbation {args.perturbation!r} unknown; choose one of "
-            + ", ".join(PERTURBATION_CHOICES)
-        )
-    if kind == "none":
-        return NO_PERTURBATION
-    if kind == "file":
+    if args.perturbation == "file":
         if not args.perturbation_file:
             raise InputError("--perturbation file needs --perturbation-file FILE")
         return perturbation_from_file(Path(args.perturbation_file))
-    phase = math.radians(float(args.phase_deg))
-    # the model's ranges (model/perturbation.py), checked here so the message names the flag
-    freq = require_frequency_hz(_need(args.frequency_hz, "--frequency-hz", kind), "--frequency-hz")
-    amp_m, amp = 0.0, 0.0
-    if kind in ("vertical", "combined"):
-        amp_m = require_amplitude_m(_need(args.amplitude_m, "--amplitude-m", kind), "--amplitude-m")
-    if kind in ("rotation", "combined"):
-        amp_deg = _need(args.amplitude_deg, "--amplitude-deg", kind)
-        amp = math.radians(require_amplitude_deg(amp_deg, "--amplitude-deg"))
-    return perturbation_of(PerturbationKind.parse(kind), freq, amp_m, amp, phase)
+    condition = PerturbationCondition.from_values(
+        args.perturbation,
+        args.frequency_hz,
+        args.amplitude_m,
+        args.amplitude_deg,
+        names=PERTURBATION_FLAGS,
+    )
+    return condition.perturbation(phase_rad=math.radians(float(args.phase_deg)))
 
 
 def perturbation_from_file(path: Path) -> Perturbation:
     """A recorded track (CSV) or a sum of sinusoids (JSON): the model's two codecs."""
-    if not path.is_file():
-        raise InputError(f"--perturbation-file {str(path)!r} does not exist")
     return read_perturbation_file(path)
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 from rich.console import Console
@@ -14,6 +13,7 @@ from gaitfsr.cli.flags import add_json_flag
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
 from gaitfsr.fsr.published.tables import SOURCES, TABLE1_SOURCE, TABLE2_SOURCE, fsr_limits
+from gaitfsr.model.perturbation_condition import PerturbationCondition
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -45,21 +45,34 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=run_table)
 
 
+#: How the flags are named in the messages of the model's perturbation checks.
+PERTURBATION_FLAGS = {
+    "kind": "--perturbation",
+    "frequency_hz": "--frequency-hz",
+    "amplitude_m": "--amplitude-m",
+    "amplitude_deg": "--amplitude-deg",
+}
+
+
 def limits_from_args(args: argparse.Namespace) -> FSRLimits:
-    if args.perturbation == "vertical":
-        if args.amplitude_m is None:
-            raise InputError("--perturbation vertical takes --amplitude-m (metres)")
-        return fsr_limits(
-            "vertical", args.frequency_hz, amplitude_m=args.amplitude_m, source=args.source
-        )
-    if args.amplitude_deg is None:
-        raise InputError("--perturbation rotation takes --amplitude-deg (degrees)")
-    if not math.isfinite(args.amplitude_deg):
-        raise InputError(f"--amplitude-deg must be finite, got {args.amplitude_deg!r}")
-    return fsr_limits(
-        "rotation",
+    condition = PerturbationCondition.from_values(
+        args.perturbation,
         args.frequency_hz,
-        amplitude_rad=math.radians(args.amplitude_deg),
+        args.amplitude_m,
+        args.amplitude_deg,
+        names=PERTURBATION_FLAGS,
+    )
+    if args.perturbation == "vertical":
+        return fsr_limits(
+            condition.kind,
+            condition.frequency_hz,
+            amplitude_m=condition.amplitude_m,
+            source=args.source,
+        )
+    return fsr_limits(
+        condition.kind,
+        condition.frequency_hz,
+        amplitude_rad=condition.amplitude_rad,
         source=args.source,
     )
 

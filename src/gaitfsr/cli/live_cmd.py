@@ -157,23 +157,32 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     replay.set_defaults(func=run_replay_cmd)
 
 
+#: How the flags are named in the messages of the model's perturbation checks.
+PERTURBATION_FLAGS = {
+    "kind": "--perturbation",
+    "frequency_hz": "--frequency",
+    "amplitude_m": "--amplitude",
+    "amplitude_rad": "--amplitude",
+}
+
+
 def _perturbation(args: argparse.Namespace) -> Any:
     # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
-    from gaitfsr.model.perturbation import PerturbationKind
     from gaitfsr.model.perturbation_condition import PerturbationCondition
 
     if args.perturbation is None:
         if args.frequency is not None or args.amplitude is not None:
             raise InputError("--frequency/--amplitude need --perturbation vertical|rotation")
         return None
-    if args.perturbation == "none":
-        return PerturbationCondition()
-    if args.frequency is None or args.amplitude is None:
-        raise InputError(f"--perturbation {args.perturbation} needs --frequency and --amplitude")
-    kind = PerturbationKind(args.perturbation)
-    if kind is PerturbationKind.VERTICAL:
-        return PerturbationCondition(kind, args.frequency, amplitude_m=args.amplitude)
-    return PerturbationCondition(kind, args.frequency, amplitude_rad=args.amplitude)
+    # --amplitude is metres or radians: the kind says which
+    vertical = args.perturbation == "vertical"
+    return PerturbationCondition.from_values(
+        args.perturbation,
+        args.frequency,
+        amplitude_m=args.amplitude if vertical else None,
+        amplitude_rad=None if vertical else args.amplitude,
+        names=PERTURBATION_FLAGS,
+    )
 
 
 def run_live_cmd(args: argparse.Namespace) -> int:

@@ -4,7 +4,8 @@ The thesis indexes its FSR tables by such a condition (Table 2, Eq. 3.6): a kind
 (vertical, rotation, or both), the dominant frequency f and the half-amplitude A (metres
 for vertical, radians for rotation). A recording's platform motion is characterized into
 one (``mocap/platform.py``), a study names one (a cohort manifest's ``perturbation``
-column, :meth:`PerturbationCondition.parse`), and :meth:`PerturbationCondition.perturbation`
+column, :meth:`PerturbationCondition.parse`; a command's flags,
+:meth:`PerturbationCondition.from_values`), and :meth:`PerturbationCondition.perturbation`
 gives the model's BOS motion for it through the one (kind, f, A) builder,
 :func:`~gaitfsr.model.perturbation.perturbation_of`.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from gaitfsr.errors import InputError
@@ -39,10 +41,73 @@ class PerturbationCondition:
     amplitude_m: float = 0.0
     amplitude_rad: float = 0.0
 
-    def perturbation(self) -> Perturbation:
-        """The sinusoidal BOS motion of this condition (zero phase, as in Table 1; thesis
-        §3.3.1), built by :func:`~gaitfsr.model.perturbation.perturbation_of`."""
-        return perturbation_of(self.kind, self.frequency_hz, self.amplitude_m, self.amplitude_rad)
+    def perturbation(self, phase_rad: float = 0.0) -> Perturbation:
+        """The sinusoidal BOS motion of this condition (zero phase by default, as in
+        Table 1; thesis §3.3.1), built by :func:`~gaitfsr.model.perturbation.perturbation_of`."""
+        return perturbation_of(
+            self.kind, self.frequency_hz, self.amplitude_m, self.amplitude_rad, phase_rad
+        )
+
+    @classmethod
+    def from_values(
+        cls,
+        kind: PerturbationKind | str,
+        frequency_hz: float | None = None,
+        amplitude_m: float | None = None,
+        amplitude_deg: float | None = None,
+        *,
+        amplitude_rad: float | None = None,
+        names: Mapping[str, str] | None = None,
+    ) -> PerturbationCondition:
+        """A condition from its values given one by one (a command's flags), each checked
+        once against the model's perturbation ranges (:mod:`gaitfsr.model.perturbation`).
+
+        ``vertical`` needs ``frequency_hz`` and ``amplitude_m``; ``rotation`` needs
+        ``frequency_hz`` and the angle, as ``amplitude_deg`` or ``amplitude_rad`` (kept
+        as given: no round trip through degrees); ``combined`` needs all three; ``none``
+        takes no value (any given is not used). A value that the kind does not need is
+        not used. ``names`` says how the messages name each value: keys ``kind``,
+        ``frequency_hz``, ``amplitude_m``, ``amplitude_deg``, ``amplitude_rad`` (default:
+        the keys themselves), so that a command's message names the flag its user typed.
+        """
+        label = {k: k for k in _VALUE_NAMES} | dict(names or {})
+        k = PerturbationKind.parse(kind)
+        if k is PerturbationKind.RECORDED:
+            raise InputError(
+                f"{label['kind']} {k.value}: a recorded track has no (kind, f, A); name its "
+                "dominant sinusoid instead"
+            )
+        if k is PerturbationKind.NONE:
+            return cls()
+        wants_m = k in (PerturbationKind.VERTICAL, PerturbationKind.COMBINED)
+        wants_angle = k in (PerturbationKind.ROTATION, PerturbationKind.COMBINED)
+        angle_key = "amplitude_rad" if amplitude_rad is not None else "amplitude_deg"
+        angle = amplitude_rad if amplitude_rad is not None else amplitude_deg
+        missing = [
+            label[key]
+            for key, value, wanted in (
+                ("frequency_hz", frequency_hz, True),
+                ("amplitude_m", amplitude_m, wants_m),
+                (angle_key, angle, wants_angle),
+            )
+            if wanted and value is None
+        ]
+        if missing:
+            needed = " and ".join(dict.fromkeys(missing))  # one name once (a shared flag)
+            raise InputError(f"{label['kind']} {k.value} needs {needed}")
+        # every value the kind wants is given here (None only where not wanted)
+        assert frequency_hz is not None
+        f = require_frequency_hz(frequency_hz, label["frequency_hz"])
+        a_m = 0.0
+        if wants_m and amplitude_m is not None:
+            a_m = require_amplitude_m(amplitude_m, label["amplitude_m"])
+        a_rad = 0.0
+        if wants_angle and amplitude_rad is not None:
+            require_amplitude_deg(math.degrees(amplitude_rad), label["amplitude_rad"])
+            a_rad = float(amplitude_rad)
+        elif wants_angle and amplitude_deg is not None:
+            a_rad = math.radians(require_amplitude_deg(amplitude_deg, label["amplitude_deg"]))
+        return cls(k, f, a_m, a_rad)
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -99,18 +164,35 @@ class PerturbationCondition:
                 + f"; {CONDITION_TEXT}"
             )
         try:
-            f = require_frequency_hz(values["hz"][0], "frequency")
-            a_m = require_amplitude_m(values["m"][0], "amplitude") if wants_m else 0.0
-            a_deg = require_amplitude_deg(values["deg"][0], "amplitude") if wants_rad else 0.0
+            condition = cls.from_values(
+                kind,
+                values["hz"][0],
+                values["m"][0] if wants_m else None,
+                values["deg"][0] if wants_rad else None,
+                names=_TEXT_NAMES,
+            )
         except InputError as exc:
             raise InputError(f"perturbation {text!r}: {exc}") from None
-        if f <= 0 or (wants_m and a_m <= 0) or (wants_rad and a_deg <= 0):
+        if (
+            condition.frequency_hz <= 0
+            or (wants_m and condition.amplitude_m <= 0)
+            or (wants_rad and condition.amplitude_rad <= 0)
+        ):
             raise InputError(
                 f"perturbation {text!r}: frequency and amplitude must be > 0; write 'none' "
                 "for unperturbed walking"
             )
-        return cls(kind, f, a_m, math.radians(a_deg))
+        return condition
 
+
+#: The values :meth:`PerturbationCondition.from_values` names in its messages.
+_VALUE_NAMES = ("kind", "frequency_hz", "amplitude_m", "amplitude_deg", "amplitude_rad")
+#: How :meth:`PerturbationCondition.parse`'s messages name them (its text has no keys).
+_TEXT_NAMES = {
+    "frequency_hz": "frequency",
+    "amplitude_m": "amplitude",
+    "amplitude_deg": "amplitude",
+}
 
 #: How a condition is written (:meth:`PerturbationCondition.parse`), for messages and docs.
 CONDITION_TEXT = (
