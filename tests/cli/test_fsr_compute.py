@@ -307,3 +307,23 @@ def test_the_perturbation_ranges_admit_every_thesis_condition_with_margin() -> N
 def test_height_out_of_the_body_range_names_the_range(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["fsr", "compute", "--height", "175"]) == 2  # centimetres for metres
     assert "must lie in [0.5, 2.5] m" in capsys.readouterr().err
+
+
+def test_toe_reaction_is_the_formulation_choice(capsys: pytest.CaptureFixture[str]) -> None:
+    """--toe-reaction offers ReactionConstraint's values (a Choice, fsr/ocp/problem.py) and
+    reads them with its parse; anything else is bad input naming the flag."""
+    from gaitfsr.cli import build_parser
+    from gaitfsr.fsr.ocp.problem import ReactionConstraint
+
+    args = build_parser().parse_args(["fsr", "compute", "--toe-reaction", "SOFT"])
+    assert ReactionConstraint.parse(args.toe_reaction) is ReactionConstraint.SOFT
+    with pytest.raises(InputError, match=r"unknown toe reaction 'maybe'; choose one of: hard"):
+        ReactionConstraint.parse("maybe")
+    assert main(["fsr", "compute", "--toe-reaction", "maybe"]) == 2
+    err = capsys.readouterr().err
+    assert "--toe-reaction" in err  # argparse's choices: the Choice's values, no other
+    offered = re.search(r"choose from (.*)\)", err)
+    assert offered is not None
+    assert [c.strip(" '") for c in offered.group(1).split(",")] == [
+        m.value for m in ReactionConstraint
+    ]

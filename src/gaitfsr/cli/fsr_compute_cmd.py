@@ -94,6 +94,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--toe-reaction",
         default=None,
+        type=str.lower,
+        choices=("hard", "soft"),  # ReactionConstraint's values (fsr/ocp/problem.py)
         help="hard (default): compressive stance-toe reaction as a constraint; soft: the "
         "thesis's penalty (overrides the --formulation file's)",
     )
@@ -176,10 +178,7 @@ def run(args: argparse.Namespace) -> int:
 
         formulation = load_formulation(args.formulation)
     if args.toe_reaction is not None:
-        reaction = str(args.toe_reaction).strip().lower()
-        if reaction not in ("hard", "soft"):
-            raise InputError(f"--toe-reaction must be hard or soft, got {args.toe_reaction!r}")
-        formulation = formulation.with_(toe_reaction=ReactionConstraint(reaction))
+        formulation = formulation.with_(toe_reaction=ReactionConstraint.parse(args.toe_reaction))
     if args.toe_off_from:
         # lazy: the trial readers load only for --toe-off-from
         from gaitfsr.pipeline.assess import measure_files_toe_off

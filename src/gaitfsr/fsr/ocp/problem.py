@@ -43,6 +43,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from gaitfsr.choices import Choice
 from gaitfsr.errors import InputError, require_finite_positive, require_in_range
 from gaitfsr.fsr.ocp.collocation import CollocationSolution, InitialGuess, OptimalControlProblem
 from gaitfsr.fsr.ocp.limit import Limit as Limit  # part of the problem's API
@@ -78,7 +79,7 @@ class TerminalRest(Enum):
     ALL_VELOCITIES = "all-velocities"
 
 
-class ReactionConstraint(Enum):
+class ReactionConstraint(Choice, what="toe reaction"):
     """How the compressive stance-toe reaction (term 3) enters.
 
     ``HARD``: a constraint, F_n >= 0 at every point (a point is infeasible where no swing
