@@ -327,3 +327,9 @@ def test_toe_reaction_is_the_formulation_choice(capsys: pytest.CaptureFixture[st
     assert [c.strip(" '") for c in offered.group(1).split(",")] == [
         m.value for m in ReactionConstraint
     ]
+
+
+def test_mesh_outside_the_region_bounds_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
+    """--mesh is checked by compute_fsr alone (fsr/points/policy.py): exit 2, one line."""
+    assert main(["fsr", "compute", "--mesh", "2", "--positions=-6:-6:1", "--limits", "lower"]) == 2
+    assert "mesh intervals) must lie in [4, 200], got 2" in _one_line(capsys.readouterr().err)

@@ -262,3 +262,19 @@ def test_term_12_accelerations_smooth_the_swing_at_a_small_cost_in_v(region: FSR
     # as low or lower, up to the other regularization terms (~1e-3) it may trade against
     assert rough.v_nd <= smooth.v_nd + 2e-3
     assert smooth.v_nd - rough.v_nd < 0.01
+
+
+def test_the_region_refuses_a_mesh_or_a_grid_outside_its_bounds() -> None:
+    """compute_fsr holds the mesh to [4, 200] intervals and the grid to 1,000 positions
+    (fsr/points/policy.py, grid.py), so the API refuses what fsr compute refuses; nothing
+    is solved first (an unreachable position would be, in milliseconds)."""
+    from gaitfsr.fsr.points.grid import MAX_POSITIONS
+    from gaitfsr.fsr.points.policy import MAX_N_INTERVALS, MIN_N_INTERVALS
+
+    assert (MIN_N_INTERVALS, MAX_N_INTERVALS, MAX_POSITIONS) == (4, 200, 1000)
+    for mesh in (2, 201, 20.0):
+        with pytest.raises(InputError, match=r"n_intervals \(mesh intervals\) must"):
+            compute_fsr(winter(), NO_PERTURBATION, [-6.0], n_intervals=mesh)  # type: ignore[arg-type]
+    many = np.linspace(-2.0, 0.0, MAX_POSITIONS + 1)
+    with pytest.raises(InputError, match=r"positions: the count 1001 is more than 1,000"):
+        compute_fsr(winter(), NO_PERTURBATION, many, n_intervals=4)

@@ -15,6 +15,7 @@ from rich.table import Table
 
 from gaitfsr import jsonio
 from gaitfsr.errors import InputError
+from gaitfsr.fsr.points.grid import MAX_POSITIONS, require_position_count
 from gaitfsr.model.anthropometry import BodyParameters, winter
 
 
@@ -59,15 +60,16 @@ def print_segment_table(body: BodyParameters, console: Console | None = None) ->
     )
 
 
-#: The most points a ``START:STOP:COUNT`` range may have: each is an optimal-control
-#: solve of seconds to a minute, so 1,000 is already hours of work per limit, and a
-#: mistyped COUNT (100000000) would otherwise allocate gigabytes before saying anything.
-MAX_RANGE_COUNT = 1000
+#: The most points a ``START:STOP:COUNT`` range may have (the FSR's own bound).
+MAX_RANGE_COUNT = MAX_POSITIONS
 
 
-def parse_range(text: str, max_count: int = MAX_RANGE_COUNT) -> np.ndarray:
-    """``START:STOP:COUNT`` -> numpy.linspace(START, STOP, COUNT), both ends included;
-    COUNT at most ``max_count``."""
+def parse_range(text: str) -> np.ndarray:
+    """``START:STOP:COUNT`` -> numpy.linspace(START, STOP, COUNT), both ends included.
+
+    COUNT is held to the FSR's bound (:func:`gaitfsr.fsr.points.grid.require_position_count`)
+    before any array is made: a mistyped COUNT must not allocate gigabytes first.
+    """
     parts = text.split(":")
     if len(parts) != 3:
         raise InputError(f"range {text!r} must be START:STOP:COUNT, e.g. -2.25:0:10")
@@ -79,11 +81,7 @@ def parse_range(text: str, max_count: int = MAX_RANGE_COUNT) -> np.ndarray:
         ) from exc
     if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
         raise InputError(f"range {text!r}: COUNT must be >= 1 and the ends finite")
-    if count > max_count:
-        raise InputError(
-            f"range {text!r}: COUNT {count} is more than {max_count:,} points (each one is "
-            "an optimal-control solve); give a smaller COUNT"
-        )
+    require_position_count(count, f"range {text!r}: COUNT")
     return np.linspace(start, stop, count)
 
 

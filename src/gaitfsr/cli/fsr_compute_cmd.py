@@ -190,9 +190,7 @@ def run(args: argparse.Namespace) -> int:
         if state is not None:
             print(f"gaitfsr fsr compute: toe-off state {state.source}", file=sys.stderr)
         formulation = formulation_with_toe_off(formulation, state)
-    mesh = DEFAULT_N_INTERVALS if args.mesh is None else int(args.mesh)
-    if not 4 <= mesh <= 200:
-        raise InputError(f"--mesh must lie in [4, 200] intervals, got {mesh}")
+    mesh = DEFAULT_N_INTERVALS if args.mesh is None else args.mesh  # compute_fsr checks it
     # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
     from gaitfsr.fsr.sweep.executors import default_workers
 

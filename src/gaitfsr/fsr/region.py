@@ -29,11 +29,12 @@ from gaitfsr.fsr.ocp.collocation import (
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
 from gaitfsr.fsr.points.body_model import body_model
-from gaitfsr.fsr.points.grid import sweep_order
+from gaitfsr.fsr.points.grid import require_position_count, sweep_order
 from gaitfsr.fsr.points.policy import (
     DEFAULT_N_INTERVALS,
     DEFAULT_POSITIONS_ND,
     ProgressCallback,
+    require_n_intervals,
 )
 from gaitfsr.fsr.points.result import FSRPoint, FSRResult
 from gaitfsr.fsr.points.status import PointStatus
@@ -103,6 +104,8 @@ def compute_fsr(
         raise InputError(f"positions must be finite x_nd values, got {positions!r}")
     if len(set(xs)) != len(xs):
         raise InputError("positions must not repeat a value")
+    require_position_count(len(xs), "positions: the count")
+    require_n_intervals(n_intervals)
     lims = [Limit.parse(v) for v in limits]
     if not lims:
         raise InputError("limits must name at least one of 'lower', 'upper'")

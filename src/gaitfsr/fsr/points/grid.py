@@ -9,6 +9,25 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from gaitfsr.errors import InputError
+
+#: The most positions one limit may be solved at: each is an optimal-control solve of
+#: seconds to a minute, so 1,000 is already hours of work per limit, and a mistyped count
+#: (100000000) would otherwise allocate gigabytes before saying anything.
+MAX_POSITIONS = 1000
+
+
+def require_position_count(count: int, what: str = "positions:") -> int:
+    """``count`` if at most :data:`MAX_POSITIONS`, else InputError; ``what`` starts the
+    message (a range's text, so that it names what its user typed)."""
+    if count > MAX_POSITIONS:
+        raise InputError(
+            f"{what} {count} is more than {MAX_POSITIONS:,} points (each one is an "
+            "optimal-control solve); give fewer"
+        )
+    return count
+
+
 #: Where a sweep over positions starts: the middle of the thesis's grid (x_nd, Table 1).
 ANCHOR_X_ND = -1.25
 

@@ -27,6 +27,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from gaitfsr.errors import InputError
 from gaitfsr.fsr.ocp.collocation import (
     MAX_ITER_STATUS,
     CollocationSolution,
@@ -51,6 +52,24 @@ from gaitfsr.model.perturbation import Perturbation
 DEFAULT_POSITIONS_ND: tuple[float, ...] = tuple(float(v) for v in np.linspace(-2.25, 0.0, 10))
 #: Mesh intervals of the default transcription (docs/fsr.md: mesh study).
 DEFAULT_N_INTERVALS = 20
+#: The meshes a region may be solved on. 200 is ten times the default: one point's NLP
+#: ten times as large, where v_nd moves by 0.0025 from N = 20 to 40 (docs/fsr.md, mesh
+#: study); 4 is the coarsest mesh the tests solve on (tests/fsr/test_region.py).
+MIN_N_INTERVALS = 4
+MAX_N_INTERVALS = 200
+
+
+def require_n_intervals(value: int) -> int:
+    """``value`` if it is a mesh in [:data:`MIN_N_INTERVALS`, :data:`MAX_N_INTERVALS`]
+    intervals, else InputError."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(f"n_intervals (mesh intervals) must be an integer, got {value!r}")
+    if not MIN_N_INTERVALS <= value <= MAX_N_INTERVALS:
+        raise InputError(
+            f"n_intervals (mesh intervals) must lie in "
+            f"[{MIN_N_INTERVALS}, {MAX_N_INTERVALS}], got {value}"
+        )
+    return value
 
 
 def reachable_range_nd(problem: FSRProblem) -> tuple[float, float]:
