@@ -570,3 +570,38 @@ def test_points_csv_says_which_start_a_seeded_anchor_kept() -> None:
     assert "unperturbed solution (more extreme" in row({"start": "seed"})
     assert "from the guesses" in row({"start": "guesses"})
     assert row({}) == "ok"
+
+
+def test_sweep_result_summarizes_its_points(tmp_path: Path) -> None:
+    """The counts `fsr sweep` prints come from the result: statuses, refined points and
+    which start the perturbed chains' first points kept."""
+    from dataclasses import replace
+
+    from gaitfsr.fsr.points.policy import ANCHOR_NOTES
+
+    cond = next(c for c in thesis_conditions() if c.name.startswith("none"))
+    settings = SweepSettings(limits=(Limit.UPPER,))
+    result = run_sweep(
+        [cond], settings, PointCache(tmp_path), SerialExecutor(), False, False, fake_chain_point
+    )
+    n = len(result.rows)  # the default grid, one limit: every point solves (fake_chain_point)
+    assert result.status_counts() == {"solved": n, "infeasible": 0, "failed": 0}
+    assert result.n_refined == 1  # x_nd = -0.5 only, by construction of fake_chain_point
+    assert result.anchor_starts() == (0, 0)
+    assert result.text_summary().startswith(
+        f"1 condition(s), {n} points: {n} solved, 0 infeasible, 0 failed, 1 refined; "
+    )
+    first, second, *rest = result.rows
+    marked = replace(
+        result,
+        rows=(
+            replace(first, status=PointStatus.FAILED, message="x" + ANCHOR_NOTES["seed"]),
+            replace(second, message="y" + ANCHOR_NOTES["guesses"]),
+            *rest,
+        ),
+    )
+    assert marked.status_counts()["failed"] == 1 and marked.anchor_starts() == (1, 2)
+    assert marked.text_summary().splitlines()[1] == (
+        "  first points of perturbed chains: 1 of 2 kept the swing found from the "
+        "unperturbed solution, the others the guesses'"
+    )

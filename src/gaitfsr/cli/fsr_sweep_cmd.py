@@ -17,8 +17,7 @@ from pathlib import Path
 from gaitfsr.cli import flags
 from gaitfsr.cli.common import emit_json, parse_range
 from gaitfsr.errors import EXIT_COMPUTATION_FAILED, EXIT_OK
-from gaitfsr.fsr.points.policy import ANCHOR_NOTES, DEFAULT_POSITIONS_ND
-from gaitfsr.fsr.points.status import PointStatus
+from gaitfsr.fsr.points.policy import DEFAULT_POSITIONS_ND
 from gaitfsr.fsr.sweep.cache import PointCache
 from gaitfsr.fsr.sweep.conditions import resolve_conditions
 from gaitfsr.fsr.sweep.engine import (
@@ -131,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         from gaitfsr.report.sweep_figures import write_sweep_grid
 
         paths["fig8_grid.png"] = write_sweep_grid(out)
-    counts = {s.value: sum(r.status is s for r in result.rows) for s in PointStatus}
+    counts = result.status_counts()
     summary = {
         "out": str(out),
         "conditions": [c.name for c in result.conditions],
@@ -145,21 +144,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
     else:
-        refined = sum("refined:" in r.message for r in result.rows)
-        seeded = [r for r in result.rows if any(n in r.message for n in ANCHOR_NOTES.values())]
-        from_seed = sum(ANCHOR_NOTES["seed"] in r.message for r in seeded)
-        print(
-            f"{len(result.conditions)} condition(s), {len(result.rows)} points: "
-            f"{counts['solved']} solved, {counts['infeasible']} infeasible, "
-            f"{counts['failed']} failed, {refined} refined; {result.summary.computed} "
-            f"task(s) computed, {result.summary.reused} reused from the cache, "
-            f"in {result.summary.wall_time_s:.1f} s on {result.summary.executor}"
-        )
-        if seeded:
-            print(
-                f"  first points of perturbed chains: {from_seed} of {len(seeded)} kept the "
-                "swing found from the unperturbed solution, the others the guesses'"
-            )
+        print(result.text_summary())
         for name, path in paths.items():
             print(f"  {name}: {path}")
     if counts["solved"] == 0:

@@ -595,6 +595,41 @@ class SweepResult:
     models: tuple[KindModel, ...]
     summary: RunSummary
 
+    def status_counts(self) -> dict[str, int]:
+        """How many points have each status, by its value; every status named, zeros too."""
+        return {s.value: sum(r.status is s for r in self.rows) for s in PointStatus}
+
+    @property
+    def n_refined(self) -> int:
+        """Points whose swing a refinement replaced (``_refine_rows`` notes
+        ``refined:`` in their message)."""
+        return sum("refined:" in r.message for r in self.rows)
+
+    def anchor_starts(self) -> tuple[int, int]:
+        """Over the perturbed chains' first points (those with an :data:`ANCHOR_NOTES`
+        note): how many kept the swing found from the unperturbed solution, and how many
+        there are."""
+        seeded = [r for r in self.rows if any(n in r.message for n in ANCHOR_NOTES.values())]
+        return sum(ANCHOR_NOTES["seed"] in r.message for r in seeded), len(seeded)
+
+    def text_summary(self) -> str:
+        """The sweep in a line (a second for the perturbed chains' first points, if any)."""
+        counts = self.status_counts()
+        lines = [
+            f"{len(self.conditions)} condition(s), {len(self.rows)} points: "
+            f"{counts['solved']} solved, {counts['infeasible']} infeasible, "
+            f"{counts['failed']} failed, {self.n_refined} refined; {self.summary.computed} "
+            f"task(s) computed, {self.summary.reused} reused from the cache, "
+            f"in {self.summary.wall_time_s:.1f} s on {self.summary.executor}"
+        ]
+        from_seed, seeded = self.anchor_starts()
+        if seeded:
+            lines.append(
+                f"  first points of perturbed chains: {from_seed} of {seeded} kept the "
+                "swing found from the unperturbed solution, the others the guesses'"
+            )
+        return "\n".join(lines)
+
 
 def run_sweep(
     conditions: Sequence[Condition],
