@@ -102,3 +102,16 @@ def test_live_page_port_in_use_is_bad_input(capsys: pytest.CaptureFixture[str]) 
         code = main(["live", "--lsl", stream_name("nobody"), "--http", str(port), "--wait", "1"])
     assert code == 2
     assert f"--http {port}" in capsys.readouterr().err
+
+
+def test_max_steps_below_one_is_refused_by_the_options(capsys: pytest.CaptureFixture[str]) -> None:
+    """LiveOptions holds the rule (live/session.py): the API and the command refuse alike."""
+    from gaitfsr.errors import InputError
+    from gaitfsr.live.session import LiveOptions
+
+    for bad in (0, -3, 1.5):
+        with pytest.raises(InputError, match=r"max_steps \(--max-steps\) must be an integer >= 1"):
+            LiveOptions(stream="x", max_steps=bad)  # type: ignore[arg-type]
+    assert LiveOptions(stream="x", max_steps=1).max_steps == 1
+    assert main(["live", "--lsl", "x", "--max-steps", "0", "--no-outlet"]) == 2
+    assert "--max-steps" in capsys.readouterr().err

@@ -189,8 +189,6 @@ def run_live_cmd(args: argparse.Namespace) -> int:
     # lazy: pylsl and the live engine load when the command runs
     from gaitfsr.live.session import LiveOptions, run_live, summary_text
 
-    if args.max_steps is not None and args.max_steps < 1:
-        raise InputError("--max-steps must be >= 1")
     opts = LiveOptions(
         stream=args.lsl,
         height_m=args.height,

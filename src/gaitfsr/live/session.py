@@ -63,6 +63,17 @@ class LiveOptions:
     lsl_config: str | None = None
     settings: LiveSettings = DEFAULT_LIVE
 
+    def __post_init__(self) -> None:
+        # a session that may see no step would end before its first one: refused up front
+        if self.max_steps is not None and (
+            isinstance(self.max_steps, bool)
+            or not isinstance(self.max_steps, int)
+            or self.max_steps < 1
+        ):
+            raise InputError(
+                f"max_steps (--max-steps) must be an integer >= 1, got {self.max_steps!r}"
+            )
+
 
 @dataclass
 class LiveRun:
