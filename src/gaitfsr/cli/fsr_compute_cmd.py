@@ -194,9 +194,8 @@ def run(args: argparse.Namespace) -> int:
     # lazy: loaded when the command runs, so `gaitfsr --help` stays fast
     from gaitfsr.fsr.sweep.executors import default_workers
 
+    # compute_fsr checks a given --workers
     workers = max(1, min(default_workers(), len(limits))) if args.workers is None else args.workers
-    if workers < 1:
-        raise InputError(f"--workers must be >= 1, got {workers}")
     if args.out is not None and Path(args.out).suffix.lower() not in (".json", ".npz"):
         raise InputError(f"--out {args.out!r}: give a .json or .npz file name")
     if args.out is not None:

@@ -113,7 +113,7 @@ def compute_fsr(
         raise InputError("limits must not repeat a limit")
     options = solver or SolverOptions()
     if not (isinstance(workers, int) and workers >= 1):
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+        raise InputError(f"workers (--workers) must be an integer >= 1, got {workers!r}")
     # a perturbed problem's first points also start from the unperturbed solution
     seeding = seed_anchors and model is None and perturbation.kind is not PerturbationKind.NONE
     condition, settings = region_run(
