@@ -17,7 +17,14 @@ from live_helpers import stream_name
 from gaitfsr.cli import main
 from gaitfsr.pipeline.outputs import STEP_COLUMNS
 
-GAITFSR = [sys.executable, "-c", "import sys; from gaitfsr.cli import main; sys.exit(main())"]
+#: Python's own SIGINT handler in the child, as from a terminal: a test runner started in
+#: the background has SIGINT ignored, and a child inherits that across exec.
+GAITFSR = [
+    sys.executable,
+    "-c",
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "from gaitfsr.cli import main; sys.exit(main())",
+]
 
 
 def test_live_without_a_stream_is_bad_input(capsys: pytest.CaptureFixture[str]) -> None:
