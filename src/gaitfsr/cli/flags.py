@@ -12,6 +12,8 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
+from gaitfsr.model.perturbation_condition import PerturbationCondition
+
 #: ``fsr.collocation.NLP_SOLVERS``, written out so that the CLI starts without CasADi.
 NLP_SOLVER_CHOICES = ("ipopt", "fatrop")
 
@@ -113,3 +115,25 @@ def add_workers_flag(
 ) -> None:
     """``--workers N``: local processes; ``None`` lets the command choose."""
     parser.add_argument("--workers", type=type, default=None, metavar=metavar, help=help)
+
+
+#: How the --perturbation flags of ``fsr compute`` and ``fsr table`` are named in the
+#: messages of the model's perturbation checks.
+PERTURBATION_FLAGS = {
+    "kind": "--perturbation",
+    "frequency_hz": "--frequency-hz",
+    "amplitude_m": "--amplitude-m",
+    "amplitude_deg": "--amplitude-deg",
+}
+
+
+def perturbation_condition(args: argparse.Namespace) -> PerturbationCondition:
+    """The (kind, f, A) the --perturbation flags name (amplitudes in m and deg), checked
+    by the model's one builder (``PerturbationCondition.from_values``)."""
+    return PerturbationCondition.from_values(
+        args.perturbation,
+        args.frequency_hz,
+        args.amplitude_m,
+        args.amplitude_deg,
+        names=PERTURBATION_FLAGS,
+    )

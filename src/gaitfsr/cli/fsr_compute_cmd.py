@@ -21,7 +21,6 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     read_perturbation_file,
 )
-from gaitfsr.model.perturbation_condition import PerturbationCondition
 
 #: The kinds a (kind, f, A) names, and ``file`` for --perturbation-file.
 PERTURBATION_CHOICES = (
@@ -129,28 +128,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=run)
 
 
-#: How the flags are named in the messages of the model's checks.
-PERTURBATION_FLAGS = {
-    "kind": "--perturbation",
-    "frequency_hz": "--frequency-hz",
-    "amplitude_m": "--amplitude-m",
-    "amplitude_deg": "--amplitude-deg",
-}
-
-
 def perturbation_from_args(args: argparse.Namespace) -> Perturbation:
     """Build the BOS perturbation from the flags (amplitudes: m, deg at the CLI)."""
     if args.perturbation == "file":
         if not args.perturbation_file:
             raise InputError("--perturbation file needs --perturbation-file FILE")
         return perturbation_from_file(Path(args.perturbation_file))
-    condition = PerturbationCondition.from_values(
-        args.perturbation,
-        args.frequency_hz,
-        args.amplitude_m,
-        args.amplitude_deg,
-        names=PERTURBATION_FLAGS,
-    )
+    condition = flags.perturbation_condition(args)
     return condition.perturbation(phase_rad=math.radians(float(args.phase_deg)))
 
 

@@ -8,12 +8,12 @@ import sys
 from rich.console import Console
 from rich.table import Table
 
+from gaitfsr.cli import flags
 from gaitfsr.cli.common import emit_json
 from gaitfsr.cli.flags import add_json_flag
 from gaitfsr.errors import InputError
 from gaitfsr.fsr.published.limits import FSRLimits, PolynomialLimit
 from gaitfsr.fsr.published.tables import SOURCES, TABLE1_SOURCE, TABLE2_SOURCE, fsr_limits
-from gaitfsr.model.perturbation_condition import PerturbationCondition
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -45,23 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=run_table)
 
 
-#: How the flags are named in the messages of the model's perturbation checks.
-PERTURBATION_FLAGS = {
-    "kind": "--perturbation",
-    "frequency_hz": "--frequency-hz",
-    "amplitude_m": "--amplitude-m",
-    "amplitude_deg": "--amplitude-deg",
-}
-
-
 def limits_from_args(args: argparse.Namespace) -> FSRLimits:
-    condition = PerturbationCondition.from_values(
-        args.perturbation,
-        args.frequency_hz,
-        args.amplitude_m,
-        args.amplitude_deg,
-        names=PERTURBATION_FLAGS,
-    )
+    condition = flags.perturbation_condition(args)
     if args.perturbation == "vertical":
         return fsr_limits(
             condition.kind,
