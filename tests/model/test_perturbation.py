@@ -125,3 +125,17 @@ def test_track_csv_line_numbers_count_comments_and_crlf(tmp_path: Path) -> None:
     path.write_bytes("\ufefftime_s,vertical_m,pitch_rad\r\n# lab\r\n0,0,0\r\n0.1,x,0\r\n".encode())
     with pytest.raises(InputError, match=r"line 4, column vertical_m: 'x' is not a number"):
         read_track_csv(path)
+
+
+def test_a_sinusoidal_kind_without_its_frequency_or_amplitude_lacks_motion() -> None:
+    from gaitfsr.model.perturbation import PerturbationKind as K
+    from gaitfsr.model.perturbation import lacks_motion
+
+    assert not lacks_motion(K.VERTICAL, 1.0, 0.05, 0.0)  # the rotation amplitude is not its
+    assert not lacks_motion(K.ROTATION, 3.0, 0.0, 0.1)
+    assert not lacks_motion(K.COMBINED, 1.0, 0.02, 0.03)
+    assert lacks_motion(K.VERTICAL, 0.0, 0.05, 0.0)
+    assert lacks_motion(K.ROTATION, 3.0, 0.05, 0.0)
+    assert lacks_motion(K.COMBINED, 1.0, 0.02, 0.0)
+    assert not lacks_motion(K.NONE, 0.0, 0.0, 0.0)  # unperturbed walking has nothing to lack
+    assert not lacks_motion(K.RECORDED, 0.0, 0.0, 0.0)

@@ -361,6 +361,23 @@ def perturbation_of(
     return Perturbation(tuple(sinusoids), track=track)
 
 
+def lacks_motion(
+    kind: PerturbationKind, frequency_hz: float, amplitude_m: float, amplitude_rad: float
+) -> bool:
+    """Whether a sinusoidal kind lacks its frequency or an amplitude it moves by: such a
+    condition is unperturbed walking, which is named ``none`` (the one rule of sweep
+    conditions and of conditions written as text)."""
+    if kind not in (
+        PerturbationKind.VERTICAL,
+        PerturbationKind.ROTATION,
+        PerturbationKind.COMBINED,
+    ):
+        return False
+    needs_m = kind is not PerturbationKind.ROTATION
+    needs_rad = kind is not PerturbationKind.VERTICAL
+    return frequency_hz <= 0 or (needs_m and amplitude_m <= 0) or (needs_rad and amplitude_rad <= 0)
+
+
 def sum_of_sinusoids(
     components: Sequence[Sinusoid], pivot_xy_m: tuple[float, float] = (0.0, 0.0)
 ) -> Perturbation:

@@ -21,6 +21,7 @@ from gaitfsr.errors import InputError
 from gaitfsr.model.perturbation import (
     Perturbation,
     PerturbationKind,
+    lacks_motion,
     perturbation_of,
     require_amplitude_deg,
     require_amplitude_m,
@@ -173,10 +174,8 @@ class PerturbationCondition:
             )
         except InputError as exc:
             raise InputError(f"perturbation {text!r}: {exc}") from None
-        if (
-            condition.frequency_hz <= 0
-            or (wants_m and condition.amplitude_m <= 0)
-            or (wants_rad and condition.amplitude_rad <= 0)
+        if lacks_motion(
+            kind, condition.frequency_hz, condition.amplitude_m, condition.amplitude_rad
         ):
             raise InputError(
                 f"perturbation {text!r}: frequency and amplitude must be > 0; write 'none' "

@@ -43,6 +43,7 @@ from gaitfsr.model.perturbation import (
     PerturbationKind,
     RecordedTrack,
     Sinusoid,
+    lacks_motion,
     perturbation_of,
     read_track_csv,
 )
@@ -181,23 +182,15 @@ class Condition:
         k = self.kind
         if k is PerturbationKind.RECORDED and self.track is None:
             raise InputError(f"condition {self.name!r}: kind 'recorded' needs a perturbation_file")
-        if k in (PerturbationKind.VERTICAL, PerturbationKind.ROTATION, PerturbationKind.COMBINED):
-            needs_m = k is not PerturbationKind.ROTATION
-            needs_rad = k is not PerturbationKind.VERTICAL
-            if (
-                self.frequency_hz <= 0
-                or (needs_m and self.amplitude_m <= 0)
-                or (needs_rad and self.amplitude_rad <= 0)
-            ):
-                raise InputError(
-                    f"condition {self.name!r}: kind {k.value!r} needs frequency_hz > 0 and "
-                    + (
-                        "amplitude_m > 0 and amplitude_rad > 0"
-                        if k is PerturbationKind.COMBINED
-                        else ("amplitude_m > 0" if needs_m else "amplitude_rad > 0")
-                    )
-                    + "; use kind 'none' for unperturbed walking"
-                )
+        if lacks_motion(k, self.frequency_hz, self.amplitude_m, self.amplitude_rad):
+            needs = {
+                PerturbationKind.VERTICAL: "amplitude_m > 0",
+                PerturbationKind.ROTATION: "amplitude_rad > 0",
+            }.get(k, "amplitude_m > 0 and amplitude_rad > 0")
+            raise InputError(
+                f"condition {self.name!r}: kind {k.value!r} needs frequency_hz > 0 and "
+                f"{needs}; use kind 'none' for unperturbed walking"
+            )
         try:
             self.perturbation()  # the model's ranges (model/perturbation.py), named here
         except InputError as exc:
