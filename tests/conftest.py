@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import signal
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+#: Property-based tests draw the same examples on every run (``derandomize``), so that a
+#: run's verdict does not depend on a new random draw; ``GAITFSR_HYPOTHESIS=explore``
+#: draws new ones, to look for defects the fixed draw does not reach.
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("GAITFSR_HYPOTHESIS", "repeatable"))
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
