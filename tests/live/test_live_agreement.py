@@ -45,12 +45,17 @@ def test_drops_and_an_outage_invalidate_only_the_affected_steps(
 ) -> None:
     """5 % of frames dropped at random and one 2 s outage (the outlet closes and comes
     back): the run completes, the steps that overlap the outage are invalid with the
-    reason, and every other step is valid and still agrees with assess."""
+    reason, and every other step is valid and still agrees with assess.
+
+    Replayed at 2x, not the clean replay's 4x: the inlet's pick-up after the outage
+    takes wall-clock time, which a faster replay turns into more of the trial lost (at
+    4x, one run in eight on a loaded machine found 14 of the 15 steps away from the
+    outage)."""
     outage_at, outage_s = 5.0, 2.0
     ref = offline_steps(treadmill, tmp_path / "assess")
     run = replay_and_listen(
         treadmill,
-        speed=4.0,
+        speed=2.0,
         faults=Faults(drop_fraction=0.05, outage_at_s=outage_at, outage_s=outage_s, seed=7),
         idle_timeout_s=10.0,
     )
