@@ -110,3 +110,11 @@ def test_a_mangled_body_spec_is_an_input_error() -> None:
     del spec["foot"]
     with pytest.raises(InputError, match="body's spec"):
         BodyParameters.from_spec(spec)
+
+
+def test_a_regions_actuator_source_is_the_body_models() -> None:
+    from gaitfsr.fsr.points.body_model import actuator_source, body_model
+
+    body = winter(1.62, 58.5, StrengthProfile.OLDER_FEMALE, 0.9)
+    _, actuators = body_model(body, NO_PERTURBATION, FSRFormulation())
+    assert actuator_source(body) == actuators.source

@@ -28,7 +28,7 @@ from gaitfsr.fsr.ocp.collocation import (
 )
 from gaitfsr.fsr.ocp.problem import FSRFormulation, Limit, ReactionConstraint
 from gaitfsr.fsr.ocp.protocols import JointActuators, SwingDynamics
-from gaitfsr.fsr.points.body_model import body_model
+from gaitfsr.fsr.points.body_model import actuator_source
 from gaitfsr.fsr.points.grid import require_position_count, sweep_order
 from gaitfsr.fsr.points.policy import (
     DEFAULT_N_INTERVALS,
@@ -46,6 +46,7 @@ from gaitfsr.fsr.sweep.engine import (
     SweepSettings,
     build_tasks,
     collocation_options,
+    point_rows,
     solve_point,
     solve_point_with_model,
     solve_points,
@@ -121,11 +122,13 @@ def compute_fsr(
     )
     cache = MemoryPointCache()
     _, refs = build_tasks([condition], settings)
-    chain_keys = {ref.key for ref in refs}
+    chain_refs = {ref.key: ref for ref in refs}
 
     def report(record: PointRecord) -> None:
-        if progress is not None and record.key in chain_keys:
-            progress(_point(record, None, cache))
+        ref = chain_refs.get(record.key)  # not a seed's or a refinement's record
+        if progress is not None and ref is not None:
+            (row,) = point_rows([ref], {record.key: record})
+            progress(_point(row, cache))
 
     point_function = (
         solve_point if model is None else functools.partial(solve_point_with_model, model)
@@ -143,7 +146,7 @@ def compute_fsr(
         executor.close()
     by_place = {(row.limit, row.x_nd): row for row in rows}
     points = [
-        _point(cache.get(row.key), row, cache)
+        _point(row, cache)
         for limit in lims
         for row in (by_place[limit, xs[i]] for i in sweep_order(xs))
     ]
@@ -152,7 +155,6 @@ def compute_fsr(
     for limit in lims:
         x, v = partial.solved(limit)
         fits[limit] = fit_region_limit(limit, x, v) if x.size >= 3 else None
-    actuators = model[1] if model is not None else body_model(body, perturbation, form)[1]
     inputs = {
         "body": body.to_dict(),
         "normalization": body.normalization().to_dict(),
@@ -169,7 +171,7 @@ def compute_fsr(
             "jit": options.jit,
             "nlp_solver": options.nlp_solver,
         },
-        "actuators": actuators.source,
+        "actuators": model[1].source if model is not None else actuator_source(body),
         "toe_reaction": form.toe_reaction.value,
         "n_joints": N_JOINTS,
     }
@@ -207,43 +209,29 @@ def region_run(
     return condition, settings
 
 
-def _point(record: PointRecord | None, row: PointRow | None, cache: MemoryPointCache) -> FSRPoint:
-    """A region's point from its task's record; ``row`` (the point as the engine reports
-    it: refinement, anchor note, times summed) where the chain and its refinement are
-    done, else the record alone (a progress report)."""
-    if record is None:  # the engine reports a task it could not run as failed
-        assert row is not None
-        return FSRPoint(row.x_nd, row.limit, PointStatus.FAILED, row.message)
-    spec, result = record.spec, record.result
-    limit = Limit.parse(str(spec["limit"]))
-    solved = record.status is PointStatus.SOLVED and "v_nd" in result
-    if row is None:
-        x_nd, status, message = float(spec["x_nd"]), record.status, record.message
-        v_nd = float(result["v_nd"]) if solved else None
-        spent = (
-            float(result.get("solve_time_s", record.elapsed_s)),
-            int(result.get("iterations", 0)),
-            float(result.get("cpu_time_s", 0.0)),
-        )
-    else:
-        x_nd, status, message = row.x_nd, row.status, row.message
-        v_nd = row.v_nd if status is PointStatus.SOLVED else None
-        spent = (row.solve_time_s, row.iterations, row.cpu_time_s)
-    trajectory = _trajectory(record, cache) if v_nd is not None else None
-    duration = result.get("duration_s") if v_nd is not None else None
-    defect = result.get("max_defect") if v_nd is not None else None
-    return FSRPoint(
-        x_nd=x_nd,
-        limit=limit,
-        status=status,
-        message=message,
-        v_nd=v_nd,
-        solve_time_s=spent[0],
-        iterations=spent[1],
+def _point(row: PointRow, cache: MemoryPointCache) -> FSRPoint:
+    """A region's point: the engine's row (status, value, message with its refinement and
+    anchor notes, time and iterations summed) with its record's swing (duration, defect,
+    the collocated trajectory)."""
+    record = cache.get(row.key)
+    point = FSRPoint(
+        row.x_nd,
+        row.limit,
+        row.status,
+        row.message,
+        solve_time_s=row.solve_time_s,
+        iterations=row.iterations,
+        cpu_time_s=row.cpu_time_s,
+    )
+    if record is None or row.status is not PointStatus.SOLVED:
+        return point
+    duration, defect = record.result.get("duration_s"), record.result.get("max_defect")
+    return replace(
+        point,
+        v_nd=row.v_nd,
         duration_s=None if duration is None else float(duration),
         max_defect=None if defect is None else float(defect),
-        trajectory=trajectory,
-        cpu_time_s=spent[2],
+        trajectory=_trajectory(record, cache),
     )
 
 

@@ -118,5 +118,14 @@ def body_model(
         contact = con.contact_parameters(body)
     model = SwingModel(body, contact=contact, pivot_xy_m=perturbation.pivot_xy_m)
     rom = act.range_of_motion(body)
-    source = f"{params.source}; range of motion: {rom.source}"
-    return model, ModelActuators(params, rom, source)
+    return model, ModelActuators(params, rom, _source(params, rom))
+
+
+def actuator_source(body: BodyParameters) -> str:
+    """Where :func:`body_model`'s torque limits and range of motion come from (a
+    region's inputs name it), without building the model."""
+    return _source(act.actuator_parameters(body), act.range_of_motion(body))
+
+
+def _source(params: act.ActuatorParameters, rom: act.RangeOfMotion) -> str:
+    return f"{params.source}; range of motion: {rom.source}"

@@ -296,7 +296,6 @@ def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> 
                 )
             )
             continue
-        spent = rec.result
         v = (
             float(rec.result.get("v_nd", math.nan))
             if rec.status is PointStatus.SOLVED
@@ -313,10 +312,10 @@ def point_rows(refs: Iterable[PointRef], records: Mapping[str, PointRecord]) -> 
                 status,
                 v,
                 rec.message + ANCHOR_NOTES.get(str(rec.result.get("start")), ""),
-                float(spent.get("solve_time_s", rec.elapsed_s)),
+                float(rec.result.get("solve_time_s", rec.elapsed_s)),
                 ref.key,
-                int(spent.get("iterations", 0)),
-                float(spent.get("cpu_time_s", 0.0)),
+                int(rec.result.get("iterations", 0)),
+                float(rec.result.get("cpu_time_s", 0.0)),
             )
         )
     return rows
