@@ -45,10 +45,7 @@ def call_interruptibly(fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> 
     ignores SIGINT the signal never arrives, in another thread no Python handler runs
     (and CasADi sees nothing), and a caller's own handler is left to decide.
     """
-    if (
-        threading.current_thread() is not threading.main_thread()
-        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
-    ):
+    if not _python_handles_sigint():
         return fn(*args, **kwargs)
     hits: list[int] = []
 
@@ -64,6 +61,15 @@ def call_interruptibly(fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> 
     if hits:
         raise Interrupted()
     return result
+
+
+def _python_handles_sigint() -> bool:
+    """Whether SIGINT reaches Python's own handler here: the main thread, with the
+    default handler in place (a worker ignores it, a caller's own handler decides)."""
+    return (
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    )
 
 
 def ignore_sigint() -> None:
@@ -91,10 +97,7 @@ def sigint_deferred() -> Iterator[None]:
     """Ctrl-C held back within (main thread, Python's own handler only), then raised as
     ``KeyboardInterrupt`` on leaving: for a few statements that must happen together or
     not at all (a step's line written and the step counted as written)."""
-    if (
-        threading.current_thread() is not threading.main_thread()
-        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
-    ):
+    if not _python_handles_sigint():
         yield
         return
     hits: list[int] = []
