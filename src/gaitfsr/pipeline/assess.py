@@ -22,6 +22,7 @@ Pipeline (thesis §3.4, §4.3-4.4):
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -286,17 +287,16 @@ def limits_resolver(
         )
         return (lambda _condition: fixed), fixed.source
     source = TABLE2_SOURCE if spec.choice is FSRChoice.THESIS else str(spec.directory)
-    cache: dict[PerturbationCondition, FSRLimits] = {}
-    read: list[LimitSource] = []
 
+    # a folder's files are read once, at the first step that needs them, so that an
+    # unreadable folder makes the FSR measures unavailable, with why
+    @functools.cache
+    def read() -> LimitSource:
+        return resolve_source(source)
+
+    @functools.cache
     def resolve(condition: PerturbationCondition) -> FSRLimits:
-        if condition not in cache:
-            if not read:
-                # a folder's files are read once, at the first step that needs them, so
-                # that an unreadable folder makes the FSR measures unavailable, with why
-                read.append(resolve_source(source))
-            cache[condition] = limits_for_condition(condition, read[0])
-        return cache[condition]
+        return limits_for_condition(condition, read())
 
     return resolve, source
 
